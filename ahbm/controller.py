@@ -1,0 +1,112 @@
+"""The whole signal chain of thesis Fig 4-1, composed from the blocks.
+
+    body points → angle y → neural delay → y_d → PID → u        (one per controller)
+    u of every controller → recruitment (Eq 4.17) → u_m          (one per muscle)
+    u_m → excitation N_e → activation N_a → muscle ctrl
+
+:class:`MuscleController` owns one sensor, delay and PID per controller, one
+recruitment and one activation block, and advances them all exactly once per
+:meth:`update`.  It never touches MuJoCo: the coupling hands it the body points
+and writes what it returns.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from .activation import make_activation
+from .angle import ElbowFlexionAngle, SagittalRegionAngle
+from .config import Config
+from .delay import make_delay
+from .pid import Pid
+from .recruitment import Recruitment
+
+SIGNALS = ("y", "yd", "r", "e", "ie", "dedt", "u")   # ctrl_var.csv columns per controller
+
+
+class MuscleController:
+    """All controllers and muscles of a scenario, stepped together.
+
+    ``sites`` lists the body points the controller needs, in the order
+    :meth:`update` expects them.  With ``passive=True`` the controller is off and
+    each muscle's activation is held at its cocontraction level Σ cc|r̄|
+    (never below the 0.005 floor of Eq 4.24).
+    """
+
+    def __init__(self, cfg: Config, muscles: Sequence[str] | None = None,
+                 passive: bool = False, delay_mode: str | None = None) -> None:
+        dt = cfg.simulation.timestep
+        mode = delay_mode or cfg.delay.mode
+        self.controller_names = cfg.controller_names
+        self.muscle_names = list(muscles) if muscles is not None else cfg.muscle_names
+        sites: list[str] = []
+        for p in cfg.controllers.values():
+            for s in p.points:
+                if s not in sites:
+                    sites.append(s)
+        self.sites = sites
+        self._point_idx = [tuple(sites.index(s) for s in p.points) for p in cfg.controllers.values()]
+        self.sensors = [ElbowFlexionAngle() if p.sensor == "elbow_flexion" else SagittalRegionAngle()
+                        for p in cfg.controllers.values()]
+        self.delays = [make_delay(mode, p.Tde, dt, cfg.delay.sample_interval or None, p.lcm_tau)
+                       for p in cfg.controllers.values()]
+        flavour = cfg.activation.flavour
+        # uctrl1 limits u to [−1, 1]; the LCM limits each muscle's share instead (§7.1.2).
+        self.pids = [Pid(p.Kp, p.Ki, p.Kd, p.Tf, dt, p.ie0, p.x_dir, clamp=(flavour == "uctrl1"))
+                     for p in cfg.controllers.values()]
+        self.r = [p.r for p in cfg.controllers.values()]
+        self.recruitment = Recruitment.from_mapping(
+            cfg.recruitment, self.muscle_names, self.controller_names,
+            {c: p.cc for c, p in cfg.controllers.items()},
+            include_cocontraction=(flavour != "lcm"))
+        self.activation_block = make_activation(
+            flavour, len(self.muscle_names), cfg.activation.Tne, cfg.activation.Tnaa,
+            cfg.activation.Tnad, dt, self.recruitment.cocontraction)
+        self.passive = bool(passive)
+        self._passive_act = [max(c, 0.005) for c in self.recruitment.cocontraction]
+        self.delay_used = [d.delay_used for d in self.delays]
+        self.reset()
+
+    def reset(self) -> None:
+        for block in (*self.sensors, *self.delays, *self.pids, self.recruitment, self.activation_block):
+            block.reset()
+        n = len(self.controller_names)
+        self.y = [0.0] * n
+        self.yd = [0.0] * n
+        self.u = [0.0] * n
+        self.activation = list(self._passive_act) if self.passive else self.activation_block.activation
+
+    # The per-step path: plain floats and lists, nothing allocated but the
+    # small per-controller tuples Python makes for the point arguments.
+    def update(self, points: Sequence[Sequence[float]]) -> list[float]:
+        y, yd, u, r = self.y, self.yd, self.u, self.r
+        for c, idx in enumerate(self._point_idx):
+            sensor = self.sensors[c]
+            if len(idx) == 3:
+                yc = sensor.update(points[idx[0]], points[idx[1]], points[idx[2]])
+            else:
+                yc = sensor.update(points[idx[0]], points[idx[1]])
+            y[c] = yc
+            ydc = self.delays[c].update(yc)
+            yd[c] = ydc
+            u[c] = self.pids[c].update(r[c], ydc)
+        if self.passive:
+            return self.activation
+        u_m = self.recruitment.update(u)
+        self.activation = self.activation_block.update(u_m)
+        return self.activation
+
+    # ---- what the recorder reads after each update ----
+    def controller_signals(self) -> list[float]:
+        """y, y_d, r, e, ie, de/dt, u of each controller, flattened (ctrl_var.csv)."""
+        out = []
+        for c, pid in enumerate(self.pids):
+            out += (self.y[c], self.yd[c], self.r[c], pid.e, pid.ie, pid.de, pid.u)
+        return out
+
+    @property
+    def u_m(self) -> list[float]:
+        return self.recruitment.u_m
+
+    @property
+    def excitation(self) -> list[float]:
+        return self.activation_block.excitation

@@ -1,0 +1,51 @@
+"""PID controller on e = r − y_d (Eq 4.10–4.16, Appendix B 1.6–1.10; SPEC §4)."""
+from __future__ import annotations
+
+
+class Pid:
+    """Discrete PID of the ``uctrl1`` subroutine.
+
+        e_n  = r_n − y_d,n                                          (4.11)
+        ie_n = ie_{n−1} + (e_{n−1} + e_n)/2 · Δt,   ie_0 = ie0        (4.12–4.13, trapezoid)
+        de_n = de_{n−1} + Δt/(Δt + T_f) · ((e_n − e_{n−1})/Δt − de_{n−1}),  de_0 = 0
+        u_n  = (K_p e_n + K_i ie_n + K_d de_n) · x_dir              (4.10)
+
+    The derivative is Appendix B 1.9's first-order-filtered difference; Eq 4.14
+    as printed divides de_{n−1} by Δt, which is dimensionally inconsistent.
+    ``clamp=True`` limits u to [−1, 1] as the ``uctrl1`` subroutine does (§7.1.2).
+    """
+
+    def __init__(self, Kp: float, Ki: float, Kd: float, Tf: float, dt: float,
+                 ie0: float = 0.0, x_dir: float = 1.0, clamp: bool = False) -> None:
+        if not dt > 0.0:
+            raise ValueError(f"timestep must be > 0 (got {dt})")
+        if not Tf >= 0.0:
+            raise ValueError(f"Tf must be >= 0 (got {Tf})")
+        self.Kp, self.Ki, self.Kd = float(Kp), float(Ki), float(Kd)
+        self.Tf, self.dt, self.ie0 = float(Tf), float(dt), float(ie0)
+        self.x_dir = float(x_dir)
+        self.clamp = bool(clamp)
+        self._beta = dt / (dt + Tf)      # filter weight of Appendix B 1.9
+        self.reset()
+
+    def reset(self) -> None:
+        self._started = False
+        self.e = self.ie = self.de = self.u = 0.0
+
+    def update(self, r: float, y_d: float) -> float:
+        e = r - y_d
+        if self._started:
+            e_prev = self.e
+            self.ie += 0.5 * (e_prev + e) * self.dt
+            self.de += self._beta * ((e - e_prev) / self.dt - self.de)
+        else:
+            # First cycle (Appendix B 1.7): store e(t0); ie(t0) = ie0, de(t0) = 0.
+            self._started = True
+            self.ie = self.ie0
+            self.de = 0.0
+        self.e = e
+        u = (self.Kp * e + self.Ki * self.ie + self.Kd * self.de) * self.x_dir
+        if self.clamp:
+            u = 1.0 if u > 1.0 else (-1.0 if u < -1.0 else u)
+        self.u = u
+        return u

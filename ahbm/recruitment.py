@@ -1,0 +1,72 @@
+"""Recruitment and cocontraction: controller outputs → per-muscle command (Eq 4.17).
+
+    u_m = max( Σ_c u_c · r̄_{m,c}, 0 ) + Σ_c cc_c · |r̄_{m,c}|
+
+r̄_{m,c} is muscle m's signed weight for controller c (Appendix B 1.12): positive
+for a muscle that increases c's angle (a flexor), negative for one that
+decreases it (an extensor), 0 where it does not act.  A muscle may serve several
+controllers (a neck muscle for cervical and head).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+
+
+class Recruitment:
+    """Mixes the controllers' u into one command per muscle.
+
+    ``weights[m][c]`` is r̄_{m,c} for muscle m and controller c; ``cc[c]`` is
+    controller c's cocontraction level.  ``include_cocontraction=False`` leaves
+    the cc term out, for the LCM flavour, which adds it after the activation
+    stage (§5.5, Eq 5.19); :attr:`cocontraction` holds each muscle's Σ cc|r̄|
+    either way.
+    """
+
+    def __init__(self, weights: Sequence[Sequence[float]], cc: Sequence[float],
+                 include_cocontraction: bool = True,
+                 muscles: Sequence[str] | None = None,
+                 controllers: Sequence[str] | None = None) -> None:
+        n_c = len(cc)
+        rows = [[float(w) for w in row] for row in weights]
+        for m, row in enumerate(rows):
+            if len(row) != n_c:
+                raise ValueError(f"recruitment row {m} has {len(row)} weights, expected {n_c}")
+            if not all(math.isfinite(w) for w in row):
+                raise ValueError(f"recruitment row {m} has a non-finite weight")
+        self.weights = rows
+        self.cc = [float(c) for c in cc]
+        self.include_cocontraction = bool(include_cocontraction)
+        self.muscles = list(muscles) if muscles is not None else [str(m) for m in range(len(rows))]
+        self.controllers = list(controllers) if controllers is not None else [str(c) for c in range(n_c)]
+        self.cocontraction = [sum(self.cc[c] * abs(w) for c, w in enumerate(row)) for row in rows]
+        # Sparse form for the per-step loop: only the controllers a muscle serves.
+        self._terms = [tuple((c, w) for c, w in enumerate(row) if w != 0.0) for row in rows]
+        self._offset = self.cocontraction if self.include_cocontraction else [0.0] * len(rows)
+        self.u_m = [0.0] * len(rows)
+
+    @classmethod
+    def from_mapping(cls, table: Mapping[str, Mapping[str, float]], muscles: Sequence[str],
+                     controllers: Sequence[str], cc: Mapping[str, float],
+                     include_cocontraction: bool = True) -> "Recruitment":
+        """Build from ``{muscle: {controller: weight}}``; absent entries are 0."""
+        weights = [[float(table.get(m, {}).get(c, 0.0)) for c in controllers] for m in muscles]
+        return cls(weights, [cc[c] for c in controllers], include_cocontraction,
+                   muscles=muscles, controllers=controllers)
+
+    @property
+    def n_muscles(self) -> int:
+        return len(self.weights)
+
+    def reset(self) -> None:
+        self.u_m = [0.0] * len(self.weights)
+
+    def update(self, u: Sequence[float]) -> list[float]:
+        out = self.u_m
+        offset = self._offset
+        for m, terms in enumerate(self._terms):
+            s = 0.0
+            for c, w in terms:
+                s += u[c] * w
+            out[m] = (s if s > 0.0 else 0.0) + offset[m]
+        return out

@@ -1,0 +1,1 @@
+"""Packaged scenario defaults (``<name>.toml``) and the scenario runners."""

@@ -1,0 +1,116 @@
+import math
+
+import pytest
+
+from ahbm import config as C
+from ahbm import tomlio
+
+
+def test_table_4_4_elbow():
+    cfg = C.load("armanda")
+    e = cfg.controllers["elbow"]
+    assert (e.cc, e.ie0, e.Kp, e.Ki, e.Kd, e.Tf, e.Tde) == (0.05, 0.0, 0.307, 0.0, 0.068625, 0.005, 0.02)
+    a = cfg.activation
+    assert (a.Tne, a.Tnaa, a.Tnad) == (0.030, 0.005, 0.03)
+    assert e.r == 1.5383 and e.lcm_tau == e.Tde
+    assert cfg.recruitment["BIClong"]["elbow"] == pytest.approx(1 / 1.73)
+    assert cfg.recruitment["TRIlong"]["elbow"] == -1.0
+
+
+def test_table_4_4_trunk():
+    cfg = C.load("sled")
+    got = {n: (p.cc, p.ie0, p.Kp, p.Ki, p.Kd, p.Tf, p.Tde) for n, p in cfg.controllers.items()}
+    assert got == {"lumbar": (0.03, 0.0, 1.25, 0.625, 0.15625, 0.005, 0.025),
+                   "cervical": (0.03, 0.0, 1.5, 0.75, 0.2, 0.005, 0.02),
+                   "head": (0.03, 0.0, 1.0, 0.5, 0.133, 0.005, 0.02)}
+    a = cfg.activation
+    assert (a.Tne, a.Tnaa, a.Tnad) == (0.035, 0.01, 0.04)
+    # A muscle serving two controllers.
+    assert cfg.recruitment["LCap_L"] == {"cervical": 1.0, "head": 1.0}
+
+
+def test_resolved_config_round_trips_through_toml(tmp_path):
+    cfg = C.load("armanda", sets=["controller.elbow.Kp=0.5", "delay.mode=lcm"])
+    text = cfg.to_toml()
+    p = tmp_path / "c.toml"
+    p.write_text(text)
+    again = C.load("armanda", config_file=p)
+    assert again.to_dict() == cfg.to_dict()
+    assert again.controllers["elbow"].Kp == 0.5 and again.delay.mode == "lcm"
+    assert tomlio.loads(text)["controller"]["elbow"]["Kp"] == 0.5
+
+
+BAD = [
+    ("activation.Tne=0", "activation.Tne", "> 0"),
+    ("activation.Tnaa=-0.01", "activation.Tnaa", "> 0"),
+    ("controller.elbow.Tf=0", "controller.elbow.Tf", "> 0"),
+    ("controller.elbow.Tde=-0.01", "controller.elbow.Tde", ">= 0"),
+    ("controller.elbow.Tde=0.00005", "controller.elbow.Tde", "shorter than one delay sample"),
+    ("controller.elbow.Kp=inf", "controller.elbow.Kp", "finite"),
+    ("controller.elbow.Kd=nan", "controller.elbow.Kd", "finite"),
+    ("controller.elbow.cc=1.0", "controller.elbow.cc", "0 <= cc < 1"),
+    ("controller.elbow.cc=-0.1", "controller.elbow.cc", "0 <= cc < 1"),
+    ("controller.elbow.x_dir=0.5", "controller.elbow.x_dir", "1 or -1"),
+    ("controller.elbow.Kp=\"big\"", "controller.elbow.Kp", "expected a number"),
+    ("delay.mode=fast", "delay.mode", "must be one of"),
+    ("activation.flavour=hill", "activation.flavour", "must be one of"),
+    ("muscle.law=linear", "muscle.law", "must be one of"),
+    ("simulation.timestep=0", "simulation.timestep", "> 0"),
+    ("simulation.timestep=0.01", "simulation.timestep", "smallest time constant"),
+    ("simulation.duration=-1", "simulation.duration", "> 0"),
+    ("simulation.output_every=0", "simulation.output_every", ">= 1"),
+    ("simulation.output_every=1.5", "simulation.output_every", "integer"),
+]
+
+
+@pytest.mark.parametrize("item,key,text", BAD)
+def test_each_validation_rule_names_its_key(item, key, text):
+    with pytest.raises(C.ConfigError) as ei:
+        C.load("armanda", sets=[item])
+    msg = str(ei.value)
+    assert msg.startswith(key + ":"), msg
+    assert text in msg
+    assert "\n" not in msg
+
+
+def test_unknown_keys_rejected_with_suggestion(tmp_path):
+    with pytest.raises(C.ConfigError, match=r"controller\.elbow\.Kpp: unknown key \(did you mean 'Kp'\?\)"):
+        C.load("armanda", sets=["controller.elbow.Kpp=1"])
+    p = tmp_path / "c.toml"
+    p.write_text("[activaton]\nTne = 0.03\n")
+    with pytest.raises(C.ConfigError, match=r"activaton: unknown key \(did you mean 'activation'\?\)"):
+        C.load("armanda", config_file=p)
+    p.write_text("[controller.elbow]\nKq = 0.3\n")
+    with pytest.raises(C.ConfigError, match=r"controller\.elbow\.Kq: unknown key"):
+        C.load("armanda", config_file=p)
+
+
+def test_recruitment_naming_unknown_controller(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text("[recruitment.BRA]\nelbw = 1.0\n")
+    with pytest.raises(C.ConfigError, match=r"recruitment\.BRA\.elbw: no controller named 'elbw' \(did you mean 'elbow'\?\)"):
+        C.load("armanda", config_file=p)
+
+
+def test_rounded_delay_is_warned_with_value_used():
+    cfg = C.load("armanda", sets=["controller.elbow.Tde=0.02004"])
+    assert any("controller.elbow.Tde" in w and "0.02" in w for w in cfg.warnings)
+    assert not C.load("armanda").warnings
+
+
+def test_set_syntax_errors():
+    with pytest.raises(C.ConfigError, match="missing '='"):
+        C.load("armanda", sets=["controller.elbow.Kp"])
+    with pytest.raises(C.ConfigError, match="cannot parse value"):
+        C.load("armanda", sets=["controller.elbow.Kp=1.2.3"])
+    with pytest.raises(C.ConfigError, match="unknown key"):
+        C.load("armanda", sets=["controler.elbow.Kp=1"])
+
+
+def test_malformed_and_missing_files(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text("[delay\nmode = 1\n")
+    with pytest.raises(C.ConfigError, match="malformed TOML"):
+        C.load("armanda", config_file=p)
+    with pytest.raises(C.ConfigError, match="no such file"):
+        C.load("armanda", config_file=tmp_path / "nope.toml")
