@@ -1,11 +1,20 @@
-"""Command line: ``ahbm <command> …``.  Every user error is one line and exit 2."""
+"""ahbm — reflexive muscle control of the Chalmers Active Human Body Model, in MuJoCo.
+
+Every user error is reported as one line on stderr with exit status 2; a run
+that diverges exits with 3, an interrupted one with 130.
+"""
 from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from . import __version__
-from .config import ConfigError, load, scenario_names
+from .activation import ACTIVATION_FLAVOURS
+from .config import MUSCLE_LAWS, ConfigError, load, scenario_names
+from .coupling import ModelError
+from .delay import DELAY_MODES
+from .output import OutputError
 
 
 class _Parser(argparse.ArgumentParser):
@@ -13,41 +22,94 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"ahbm: error: {message}\n")
 
 
+_FMT = argparse.ArgumentDefaultsHelpFormatter
+
+
 def _add_config_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", metavar="FILE", default=None,
-                   help="TOML file (or a run's summary.json) laid over the defaults (default: none)")
+                   help="TOML file, or a run's summary.json, laid over the scenario defaults")
     p.add_argument("--set", metavar="KEY=VALUE", action="append", default=[], dest="sets",
-                   help="override one key, e.g. controller.elbow.Kp=0.5; repeatable (default: none)")
+                   help="override one key, e.g. controller.elbow.Kp=0.5 (repeatable)")
+
+
+def _add_run_options(p: argparse.ArgumentParser, scenario: str) -> None:
+    p.add_argument("--delay", choices=DELAY_MODES, default=None,
+                   help="neural delay model (default: the configuration's delay.mode, 'true')")
+    p.add_argument("--activation", choices=ACTIVATION_FLAVOURS, default=None,
+                   help="activation dynamics flavour (default: the configuration's, 'uctrl1')")
+    p.add_argument("--muscle-law", choices=MUSCLE_LAWS, default=None, dest="muscle_law",
+                   help="Hill law: MuJoCo's muscle or the thesis's MAT_156 curves (default: 'mujoco')")
+    p.add_argument("--passive", action="store_true",
+                   help="controller off, each activation held at its cocontraction level")
+    _add_config_options(p)
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help=f"run directory (default: runs/{scenario}-<delay>, runs/{scenario}-passive)")
+    p.add_argument("--force", action="store_true", help="replace DIR if it exists")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="ahbm", description=__doc__.split("\n")[0],
-                     formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser = _Parser(prog="ahbm", description=__doc__.split("\n")[0], formatter_class=_FMT)
     parser.add_argument("--version", action="version", version=f"ahbm {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    p = sub.add_parser("config", help="print a scenario's complete resolved configuration as TOML",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
+    p = sub.add_parser("armanda", formatter_class=_FMT,
+                       help="ARMANDA elbow perturbation (thesis §6.1, simulation 31)",
+                       description="ARMANDA elbow: constrained extension of the elbow, release, "
+                                   "and the reflexive controller bringing it back to r.")
+    _add_run_options(p, "armanda")
+    p = sub.add_parser("config", formatter_class=_FMT,
+                       help="print a scenario's complete resolved configuration as TOML",
+                       description="Print the complete resolved configuration; --config accepts it back.")
     p.add_argument("scenario", choices=scenario_names())
     _add_config_options(p)
     return parser
 
 
-def cmd_config(args) -> int:
-    cfg = load(args.scenario, args.config, args.sets)
+def _flag_sets(args) -> list[str]:
+    sets = list(args.sets)
+    if getattr(args, "delay", None):
+        sets.append(f"delay.mode={args.delay}")
+    if getattr(args, "activation", None):
+        sets.append(f"activation.flavour={args.activation}")
+    if getattr(args, "muscle_law", None):
+        sets.append(f"muscle.law={args.muscle_law}")
+    return sets
+
+
+def _warn(cfg) -> None:
     for w in cfg.warnings:
         print(f"ahbm: warning: {w}", file=sys.stderr)
+
+
+def cmd_config(args) -> int:
+    cfg = load(args.scenario, args.config, args.sets)
+    _warn(cfg)
     sys.stdout.write(cfg.to_toml())
     return 0
 
 
-COMMANDS = {"config": cmd_config}
+def cmd_scenario(args) -> int:
+    from . import scenarios
+    from .run import default_out, print_report, run
+
+    name = args.command
+    cfg = load(name, args.config, _flag_sets(args))
+    _warn(cfg)
+    out = Path(args.out) if args.out else default_out(name, cfg, args.passive)
+    res = run(scenarios.get(name), cfg, out, force=args.force, passive=args.passive)
+    if res.status != "ok":
+        print(f"ahbm: {res.message}; files so far kept in {res.out}", file=sys.stderr)
+    print_report(res)
+    return res.exit_code
+
+
+COMMANDS = {"config": cmd_config, "armanda": cmd_scenario}
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return COMMANDS[args.command](args)
-    except ConfigError as e:
+    except (ConfigError, ModelError, OutputError) as e:
         print(f"ahbm: error: {e}", file=sys.stderr)
         return 2
 

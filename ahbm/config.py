@@ -331,7 +331,10 @@ def load(scenario: str, config_file: str | Path | None = None, sets: list[str] =
         data = merge(data, user)
     for item in sets:
         data = apply_set(data, item)
-    return from_table(data, extra_schemas or {})
+    if extra_schemas is None:
+        from .scenarios import extra_schemas as scenario_schemas
+        extra_schemas = scenario_schemas(scenario)
+    return from_table(data, extra_schemas)
 
 
 def _check_known(user: dict, base: dict) -> None:

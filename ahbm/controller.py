@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from .activation import make_activation
-from .angle import ElbowFlexionAngle, SagittalRegionAngle
+from .angle import ElbowFlexionAngle, SagittalRegionAngle, elbow_flexion, sagittal_inclination
 from .config import Config
 from .delay import make_delay
 from .pid import Pid
@@ -44,6 +44,7 @@ class MuscleController:
                 if s not in sites:
                     sites.append(s)
         self.sites = sites
+        self._points = [list(p.points) for p in cfg.controllers.values()]
         self._point_idx = [tuple(sites.index(s) for s in p.points) for p in cfg.controllers.values()]
         self.sensors = [ElbowFlexionAngle() if p.sensor == "elbow_flexion" else SagittalRegionAngle()
                         for p in cfg.controllers.values()]
@@ -65,6 +66,16 @@ class MuscleController:
         self._passive_act = [max(c, 0.005) for c in self.recruitment.cocontraction]
         self.delay_used = [d.delay_used for d in self.delays]
         self.reset()
+
+    def use_points_per_controller(self) -> None:
+        """Expect each controller's own points, in controller order, instead of the
+        shared site list (the native-delay layout: one delayed sensor per point)."""
+        flat, idx = [], []
+        for names in self._points:
+            idx.append(tuple(range(len(flat), len(flat) + len(names))))
+            flat += names
+        self.sites = flat
+        self._point_idx = idx
 
     def reset(self) -> None:
         for block in (*self.sensors, *self.delays, *self.pids, self.recruitment, self.activation_block):
@@ -95,12 +106,28 @@ class MuscleController:
         self.activation = self.activation_block.update(u_m)
         return self.activation
 
+    def angles_of(self, points: Sequence[Sequence[float]]) -> list[float]:
+        """Each controller's angle for ``points`` (laid out as for :meth:`update`),
+        using the sensors' y0 but changing no state: the undelayed angle that the
+        native-delay mode never shows the controller, for the record."""
+        out = []
+        for sensor, idx in zip(self.sensors, self._point_idx):
+            pts = [points[i] for i in idx]
+            if isinstance(sensor, ElbowFlexionAngle):
+                out.append(elbow_flexion(*pts))
+            else:
+                out.append(sagittal_inclination(*pts) - (sensor.y0 or 0.0))
+        return out
+
     # ---- what the recorder reads after each update ----
-    def controller_signals(self) -> list[float]:
-        """y, y_d, r, e, ie, de/dt, u of each controller, flattened (ctrl_var.csv)."""
+    def controller_signals(self, y: Sequence[float] | None = None) -> list[float]:
+        """y, y_d, r, e, ie, de/dt, u of each controller, flattened (ctrl_var.csv).
+
+        ``y`` replaces the sensed angles (see :meth:`angles_of`)."""
+        y = self.y if y is None else y
         out = []
         for c, pid in enumerate(self.pids):
-            out += (self.y[c], self.yd[c], self.r[c], pid.e, pid.ie, pid.de, pid.u)
+            out += (y[c], self.yd[c], self.r[c], pid.e, pid.ie, pid.de, pid.u)
         return out
 
     @property

@@ -1,0 +1,272 @@
+"""The coupling: the one place that touches MuJoCo.
+
+It builds the model a configuration asks for, reads the body points the
+controller needs, writes the activations it returns into ``ctrl``, applies the
+scenario's external load, and — for the ``mat156`` muscle law — supplies
+MuJoCo's user gain/bias callbacks with the thesis's Hill curves.
+
+The controller advances exactly once per physics step.  :class:`ClosedLoop` is
+a callable for ``mujoco.set_mjcb_control``; MuJoCo calls that once per
+``mj_step`` with the Euler and implicit integrators and four times (once per
+stage, at t, t+h/2, t+h/2, t+h) with RK4, so it counts calls and advances on the
+first of each step, holding ``ctrl`` for the other stages.  :meth:`ClosedLoop.step`
+is the same advance for an explicit ``mj_step1`` / control / ``mj_step2`` loop.
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from . import muscle as hill
+from .config import Config
+from .controller import MuscleController
+from .delay import samples_for
+
+MODELS_DIR = Path(__file__).resolve().parent.parent / "models"
+INTEGRATOR = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
+              "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+              "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+              "RK4": mujoco.mjtIntegrator.mjINT_RK4}
+
+
+class ModelError(ValueError):
+    """A model file problem, as one line naming the file."""
+
+
+def resolve_model_path(name: str) -> Path:
+    p = Path(name)
+    if p.is_absolute() or p.exists():
+        return p
+    return MODELS_DIR / name
+
+
+def _first_line(e: Exception) -> str:
+    text = str(e).strip().replace("\n", " ")
+    return " ".join(text.split())
+
+
+def build_model(cfg: Config, delay_mode: str | None = None, edit=None) -> mujoco.MjModel:
+    """Compile the configuration's model: timestep, integrator, native delay sensors,
+    muscle law, plus the scenario's own ``edit(spec)``."""
+    path = resolve_model_path(cfg.model)
+    if not path.is_file():
+        raise ModelError(f"model {path}: no such file")
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as e:            # MuJoCo's own parser message
+        raise ModelError(f"model {path}: {_first_line(e)}") from None
+    spec.option.timestep = cfg.simulation.timestep
+    spec.option.integrator = INTEGRATOR[cfg.simulation.integrator]
+    site_names = {s.name for s in spec.sites}
+    for cname, p in cfg.controllers.items():
+        for s in p.points:
+            if s not in site_names:
+                raise ModelError(f"model {path}: no site named {s!r} (needed by controller.{cname}.points)")
+    act_names = [a.name for a in spec.actuators]
+    for m in cfg.muscle_names:
+        if m not in act_names:
+            raise ModelError(f"model {path}: no actuator named {m!r} (named in [recruitment.{m}])")
+    for a in act_names:
+        if a not in cfg.recruitment:
+            raise ModelError(f"model {path}: actuator {a!r} has no [recruitment.{a}] in the configuration")
+    mode = delay_mode or cfg.delay.mode
+    if mode == "native":
+        # MuJoCo ≥ 3.5 delays sensors itself: one delayed framepos per controller point.
+        # y is a memoryless function of the points, so delaying them delays y exactly.
+        ds = cfg.sample_interval
+        for cname, p in cfg.controllers.items():
+            n = native_samples(p.Tde, cfg.simulation.timestep, ds)
+            for s in p.points:
+                sen = spec.add_sensor()
+                sen.name = f"ahbm_delay.{cname}.{s}"
+                sen.type = mujoco.mjtSensor.mjSENS_FRAMEPOS
+                sen.objtype = mujoco.mjtObj.mjOBJ_SITE
+                sen.objname = s
+                sen.delay = n * ds
+                sen.nsample = n + 1
+                if ds > cfg.simulation.timestep * (1 + 1e-9):
+                    sen.interval = [ds, 0.0]
+    if edit is not None:
+        edit(spec)
+    try:
+        model = spec.compile()
+    except Exception as e:
+        raise ModelError(f"model {path}: {_first_line(e)}") from None
+    if cfg.muscle.law == "mat156":
+        for a in range(model.nu):
+            if model.actuator_gaintype[a] != mujoco.mjtGain.mjGAIN_MUSCLE:
+                raise ModelError(f"model {path}: actuator {model.actuator(a).name!r} is not a muscle")
+        model.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_USER
+        model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_USER
+    return model
+
+
+def native_samples(Tde: float, dt: float, ds: float) -> int:
+    return samples_for(Tde, ds) if Tde > 0 else 0
+
+
+class Mat156Muscles:
+    """The thesis's Hill law (Eq 2.1–2.5) as MuJoCo user gain and bias.
+
+    Force = gain·ctrl + bias with gain = −F f_l f_v and bias = −F (σ_pe + D v)
+    (MuJoCo's sign: tension is negative).  Length and velocity are normalised as
+    MuJoCo's own muscle does — by L0 = Δlengthrange/Δrange and vmax·L0 — so both
+    laws see the same fibre.  All actuators are evaluated at once, vectorised,
+    whenever the control callback runs (after the velocity stage); the per-actuator
+    callbacks only look the numbers up.
+    """
+
+    def __init__(self, model: mujoco.MjModel, params: hill.Mat156Parameters = hill.DEFAULT) -> None:
+        g = model.actuator_gainprm
+        lr = model.actuator_lengthrange
+        self.L0 = (lr[:, 1] - lr[:, 0]) / (g[:, 1] - g[:, 0])
+        self.LT = lr[:, 0] - g[:, 0] * self.L0
+        self.F = g[:, 2].copy()
+        self.vmax = g[:, 6].copy()
+        self.p = params
+        self.gain = np.zeros(model.nu)
+        self.bias = np.zeros(model.nu)
+
+    def refresh(self, d: mujoco.MjData) -> None:
+        p = self.p
+        l = (d.actuator_length - self.LT) / self.L0
+        v = d.actuator_velocity / (self.L0 * self.vmax)
+        self.gain[:] = -self.F * hill.force_length(l, p.W) * hill.force_velocity(v, p.C_sh, p.C_mvl, p.C_lng)
+        self.bias[:] = -self.F * (hill.passive_elastic(l, p.C_pe, p.PE_max) + hill.damping(v, p.D))
+
+    def gain_cb(self, m, d, i):
+        return self.gain[i]
+
+    def bias_cb(self, m, d, i):
+        return self.bias[i]
+
+
+class HandleLoad:
+    """A force at a body, perpendicular to the segment elbow→wrist in the plane of a hinge.
+
+    ``perturbation.force(t, q, qdot)`` gives its size (N, positive towards
+    flexion, i.e. positive rotation about the hinge axis).
+    """
+
+    def __init__(self, model, data, perturbation, joint: str, body: str,
+                 segment: tuple[str, str]) -> None:
+        self.perturbation = perturbation
+        self.jid = model.joint(joint).id
+        self.qadr = model.jnt_qposadr[self.jid]
+        self.vadr = model.jnt_dofadr[self.jid]
+        self.bid = model.body(body).id
+        self.s0, self.s1 = (model.site(s).id for s in segment)
+        self.F = 0.0
+
+    def apply(self, m, d) -> None:
+        F = self.perturbation.force(d.time, float(d.qpos[self.qadr]), float(d.qvel[self.vadr]))
+        frc = d.xfrc_applied[self.bid]
+        if F == 0.0:
+            if self.F != 0.0:
+                frc[:3] = 0.0
+            self.F = 0.0
+            return
+        self.F = F
+        ax, ay, az = d.xaxis[self.jid].tolist()
+        p0, p1 = d.site_xpos[self.s0].tolist(), d.site_xpos[self.s1].tolist()
+        ux, uy, uz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+        nx, ny, nz = ay * uz - az * uy, az * ux - ax * uz, ax * uy - ay * ux     # axis × segment
+        s = F / math.sqrt(nx * nx + ny * ny + nz * nz)
+        frc[:3] = (nx * s, ny * s, nz * s)
+
+
+class ClosedLoop:
+    """Controller ↔ MuJoCo: read points, advance the controller once, write ctrl."""
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, controller: MuscleController,
+                 cfg: Config, load=None, native: bool = False) -> None:
+        self.model, self.data, self.controller, self.load = model, data, controller, load
+        self.site_ids = [model.site(s).id for s in controller.sites]
+        self.act_ids = [model.actuator(m).id for m in controller.muscle_names]
+        self._act_slice = (self.act_ids == list(range(self.act_ids[0], self.act_ids[0] + len(self.act_ids)))
+                           and slice(self.act_ids[0], self.act_ids[0] + len(self.act_ids)))
+        self.native = native
+        if native:
+            adr = []
+            for cname, p in cfg.controllers.items():
+                for s in p.points:
+                    sid = model.sensor(f"ahbm_delay.{cname}.{s}").id
+                    adr.append(model.sensor_adr[sid])
+            self._sensor_adr = adr
+            # The controller sees each controller's points from its own delayed sensors.
+            controller.use_points_per_controller()
+            self.site_ids = [model.site(s).id for s in controller.sites]
+        self.calls_per_step = 4 if model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4 else 1
+        self._calls = 0
+        self.steps = 0
+        self.muscles = Mat156Muscles(model) if cfg.muscle.law == "mat156" else None
+        self._xpos = data.site_xpos        # views into data, fetched once
+        self._ctrl = data.ctrl
+        self.on_advance = None          # recorder hook, called right after each advance
+
+    # ---- reading and writing ----
+    def read_points(self, d) -> list:
+        if self.native:
+            sd = d.sensordata
+            return [sd[a:a + 3].tolist() for a in self._sensor_adr]
+        xs = (self._xpos if d is self.data else d.site_xpos).tolist()
+        return [xs[i] for i in self.site_ids]
+
+    def read_live_points(self, d) -> list:
+        """The undelayed site positions in the controller's layout."""
+        xs = d.site_xpos.tolist()
+        return [xs[i] for i in self.site_ids]
+
+    def seed_native_history(self) -> None:
+        """Native sensor histories start at 0; fill them with y(t0)'s points (SPEC §3)."""
+        m, d = self.model, self.data
+        for sid in range(m.nsensor):
+            n = int(m.sensor_history[sid, 0])
+            if n and m.sensor(sid).name.startswith("ahbm_delay."):
+                pos = d.site_xpos[m.sensor_objid[sid]].copy()
+                mujoco.mj_initSensorHistory(m, d, sid, None, np.tile(pos, (n, 1)), 0.0)
+
+    def step(self, m, d) -> None:
+        """Advance the controller once on the current state and write ctrl."""
+        act = self.controller.update(self.read_points(d))
+        ctrl = self._ctrl if d is self.data else d.ctrl
+        if self._act_slice:
+            ctrl[self._act_slice] = act
+        else:
+            ctrl[self.act_ids] = act
+        if self.load is not None:
+            self.load.apply(m, d)
+        self.steps += 1
+        if self.on_advance is not None:
+            self.on_advance(d)
+
+    def __call__(self, m, d) -> None:
+        if self.muscles is not None:
+            self.muscles.refresh(d)       # physics: every stage
+        if self._calls == 0:
+            self.step(m, d)               # controller: first stage of each step only
+        self._calls += 1
+        if self._calls == self.calls_per_step:
+            self._calls = 0
+
+    @contextlib.contextmanager
+    def installed(self):
+        """Install as MuJoCo's control (and, for mat156, gain/bias) callback; always uninstall."""
+        if mujoco.get_mjcb_control() is not None:
+            raise RuntimeError("another MuJoCo control callback is installed")
+        self._calls = 0
+        try:
+            mujoco.set_mjcb_control(self)
+            if self.muscles is not None:
+                mujoco.set_mjcb_act_gain(self.muscles.gain_cb)
+                mujoco.set_mjcb_act_bias(self.muscles.bias_cb)
+            yield self
+        finally:
+            mujoco.set_mjcb_control(None)
+            if self.muscles is not None:
+                mujoco.set_mjcb_act_gain(None)
+                mujoco.set_mjcb_act_bias(None)

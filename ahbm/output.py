@@ -1,0 +1,163 @@
+"""Run directories: streamed CSV tables, summary.json, and safe replacement.
+
+A run writes into a hidden sibling ``.<name>.partial-<pid>`` and is renamed
+into place when it ends, so a crash never leaves a truncated file under its
+final name, and an existing run directory is only replaced (``--force``) by a
+complete one.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+CSV_FMT = "%.12g"         # ≥ 10 significant digits (issue: CSV precision)
+CHUNK = 2000              # rows buffered per table before they are written
+
+
+class OutputError(ValueError):
+    """An output-directory problem, as one line."""
+
+
+def check_out_dir(out: Path, force: bool) -> None:
+    """Refuse before any work is done: existing DIR without --force, unwritable parent."""
+    if out.exists() and not force:
+        raise OutputError(f"{out} exists; use --force to replace it")
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out} exists and is not a directory")
+    parent = out.parent if str(out.parent) else Path(".")
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK | os.X_OK):
+        raise OutputError(f"{out}: directory {probe} is not writable")
+
+
+class Recorder:
+    """The run's tables, recorded as one wide row per output step.
+
+    ``segments`` names the row's consecutive column groups, e.g.
+    ``{"time": ["time"], "ctrl": [...], "mten": [...]}``; ``files`` maps each CSV
+    file to the groups it holds, or to ``(group, transform)`` for a derived
+    table (``transform(block)`` of that group's columns, e.g. strain from
+    length).  Rows are buffered as Python lists and written every
+    :data:`CHUNK` rows, one file after another, so the per-step cost is one
+    list append and memory stays bounded by the chunk (plus the kept copy, if
+    ``keep``, for metrics and plots).
+    """
+
+    def __init__(self, directory: Path, segments: dict[str, list[str]], files: dict, keep: bool = True) -> None:
+        self.segments = segments
+        offsets, pos = {}, 0
+        for name, cols in segments.items():
+            offsets[name] = (pos, pos + len(cols))
+            pos += len(cols)
+        self.width = pos
+        self._spec = []
+        for fname, parts in files.items():
+            if isinstance(parts, tuple):
+                group, fn = parts
+                cols = ["time"] + segments[group]
+                a, b = offsets[group]
+                self._spec.append((fname, cols, None, (a, b, fn)))
+            else:
+                cols = [c for g in parts for c in segments[g]]
+                idx = np.concatenate([np.arange(*offsets[g]) for g in parts])
+                self._spec.append((fname, cols, idx, None))
+        self._files = {}
+        for fname, cols, _, _ in self._spec:
+            f = open(directory / fname, "w", encoding="ascii", newline="\n")
+            f.write(",".join(cols) + "\n")
+            self._files[fname] = f
+        self._rows: list[list[float]] = []
+        self.keep = keep
+        self._kept: list[np.ndarray] = []
+
+    def append(self, row: list[float]) -> None:
+        self._rows.append(row)
+        if len(self._rows) == CHUNK:
+            self.flush()
+
+    def flush(self) -> None:
+        if not self._rows:
+            return
+        block = np.array(self._rows, dtype=float)
+        if block.ndim != 2 or block.shape[1] != self.width:
+            raise ValueError(f"recorded rows have {block.shape[-1]} values, expected {self.width}")
+        self._rows = []
+        for fname, cols, idx, derived in self._spec:
+            if derived is None:
+                sub = block[:, idx]
+            else:
+                a, b, fn = derived
+                sub = np.column_stack([block[:, 0], fn(block[:, a:b])])
+            fmt = ",".join([CSV_FMT] * len(cols)) + "\n"
+            f = self._files[fname]
+            f.write("".join([fmt % tuple(r) for r in sub.tolist()]))
+            f.flush()
+        if self.keep:
+            self._kept.append(block)
+
+    def close(self) -> None:
+        self.flush()
+        for f in self._files.values():
+            f.close()
+
+    def tables(self) -> dict[str, tuple[list[str], np.ndarray]]:
+        """Each file's (columns, values) from the kept rows, keyed by file stem."""
+        parts = self._kept + ([np.array(self._rows, dtype=float)] if self._rows else [])
+        block = np.concatenate(parts) if parts else np.empty((0, self.width))
+        out = {}
+        for fname, cols, idx, derived in self._spec:
+            if derived is None:
+                sub = block[:, idx]
+            else:
+                a, b, fn = derived
+                sub = np.column_stack([block[:, 0], fn(block[:, a:b])])
+            out[fname.rsplit(".", 1)[0]] = (cols, sub)
+        return out
+
+
+class RunDir:
+    """A run directory under construction."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = out
+        self.tmp = out.parent / f".{out.name}.partial-{os.getpid()}"
+        if self.tmp.exists():
+            shutil.rmtree(self.tmp)
+        self.tmp.mkdir(parents=True)
+        self.recorder: Recorder | None = None
+
+    def record(self, segments: dict[str, list[str]], files: dict) -> Recorder:
+        self.recorder = Recorder(self.tmp, segments, files)
+        return self.recorder
+
+    def path(self, name: str) -> Path:
+        p = self.tmp / name
+        p.parent.mkdir(parents=True, exist_ok=True)
+        return p
+
+    def write_json(self, name: str, doc: dict) -> None:
+        self.path(name).write_text(json.dumps(doc, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+
+    def close_tables(self) -> None:
+        if self.recorder is not None:
+            self.recorder.close()
+
+    def commit(self) -> Path:
+        """Rename into place; an existing directory (``--force``) goes only after."""
+        old = None
+        if self.out.exists():
+            old = self.out.parent / f".{self.out.name}.old-{os.getpid()}"
+            os.replace(self.out, old)
+        os.replace(self.tmp, self.out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return self.out
+
+    def abandon(self) -> None:
+        shutil.rmtree(self.tmp, ignore_errors=True)

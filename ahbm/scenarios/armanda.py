@@ -1,0 +1,135 @@
+"""ARMANDA elbow perturbation (thesis §6.1, "simulation 31"; SPEC §9).
+
+The arm starts at r.  By default the manipulator imposes the thesis's initial
+constrained rotation — −0.26 rad (extension) along a half-cosine ramp over
+0.1 s, held until 0.3 s — and then lets go; the controller, running throughout,
+brings the elbow back.  ``kind = "force_pulse"`` applies a rectangular force at
+the handle instead.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import plots
+from ..config import _f, _nonnegative, _one_of, _positive
+from ..coupling import HandleLoad
+from ..perturbation import ConstrainedRotation, ForcePulse
+
+NAME = "armanda"
+KINDS = ("constrained_rotation", "force_pulse")
+
+
+@dataclass(frozen=True)
+class PerturbationParams:
+    kind: str = _f("constrained_rotation", _one_of(KINDS), "constrained_rotation | force_pulse")
+    amplitude: float = _f(-0.26, None, "constrained rotation from r [rad], negative = extension")
+    ramp: float = _f(0.1, _positive, "half-cosine ramp duration [s]")
+    hold_until: float = _f(0.3, _positive, "release time of the constrained rotation [s]")
+    force: float = _f(20.0, None, "force pulse at the handle [N], positive towards flexion")
+    start: float = _f(0.1, _nonnegative, "force pulse start [s]")
+    pulse_duration: float = _f(0.05, _positive, "force pulse duration [s]")
+
+
+@dataclass(frozen=True)
+class ManipulatorParams:
+    handle_mass: float = _f(1.7, _positive, "ARMANDA virtual mass at the handle [kg] (de Vlugt 2003)")
+    drive_stiffness: float = _f(20000.0, _positive, "servo stiffness of the constrained rotation [N m/rad]")
+    drive_damping: float = _f(150.0, _nonnegative, "servo damping of the constrained rotation [N m s/rad]")
+
+
+EXTRA = {"perturbation": PerturbationParams, "manipulator": ManipulatorParams}
+DEG = 180.0 / np.pi
+
+
+class Armanda:
+    name = NAME
+    extra_schemas = EXTRA
+    n_state_columns = 3          # elbow_deg, elbow_dps, handle_force_N: read at t_n; forces after the step
+
+    def edit_spec(self, cfg, spec) -> None:
+        spec.body("handle").mass = cfg.extra["manipulator"]["handle_mass"]
+
+    def prepare(self, cfg, model, data):
+        r = cfg.controllers["elbow"].r
+        data.qpos[model.joint("elbow").qposadr[0]] = r
+        import mujoco
+        mujoco.mj_kinematics(model, data)
+        p, man = cfg.extra["perturbation"], cfg.extra["manipulator"]
+        lever = float(np.linalg.norm(data.site("handle").xpos - data.site("elbow").xpos))
+        if p["kind"] == "constrained_rotation":
+            pert = ConstrainedRotation(r, p["amplitude"], p["ramp"], p["hold_until"],
+                                       man["drive_stiffness"], man["drive_damping"], lever)
+        else:
+            pert = ForcePulse(p["force"], p["start"], p["pulse_duration"])
+        self.perturbation = pert
+        self.load = HandleLoad(model, data, pert, "elbow", "handle", ("elbow", "wrist"))
+        self._dof = model.joint("elbow").dofadr[0]
+        return self.load
+
+    def kinematics_columns(self, cfg, model) -> list[str]:
+        return (["elbow_deg", "elbow_dps", "handle_force_N"]
+                + [f"{model.actuator(a).name}.force_N" for a in range(model.nu)])
+
+    def state_row(self, m, d, y_live) -> list[float]:
+        return [y_live[0] * DEG, float(d.qvel[self._dof]) * DEG, self.load.F]
+
+    def after_step_row(self, m, d) -> list[float]:
+        return (-d.actuator_force).tolist()        # tension positive
+
+    def metrics(self, cfg, tables, controller) -> dict:
+        kin = tables["kinematics"]
+        t = plots.column(kin, "time")
+        y = plots.column(kin, "elbow_deg")
+        r = cfg.controllers["elbow"].r * DEG
+        return elbow_metrics(t, y, r, self.perturbation.release_time)
+
+    def plots(self, cfg, tables, controller, out) -> None:
+        mode = cfg.delay.mode
+        plots.angle_and_u(tables["ctrl_var"], "elbow", out / "angle_u.png",
+                          f"ARMANDA elbow, delay {mode}: angle and control signal (Fig 7-6, 7-10)")
+        plots.flexor_extensor(tables["mexc"], cfg.recruitment, "elbow", out / "excitation.png", "N_e",
+                              f"Neural excitation N_e, delay {mode} (Fig 7-7, 7-11)")
+        plots.flexor_extensor(tables["mact"], cfg.recruitment, "elbow", out / "activation.png", "N_a",
+                              f"Muscle activation N_a, delay {mode} (Fig 7-8, 7-12)")
+        plots.forces(tables["kinematics"], ["BIClong", "TRIlong"], out / "muscle_force.png",
+                     f"Total force, biceps long head and triceps long head, delay {mode} (Fig 7-9, 7-13)")
+
+
+def elbow_metrics(t, y_deg, r_deg, release: float, band: float = 0.5, settle: float = 1.0) -> dict:
+    """Response metrics of the elbow angle after release.
+
+    * ``peak_deviation_deg``: max |y − r| from release on;
+    * ``overshoots``: extrema of y − r beyond ±``band`` after release — one per
+      half-wave between zero crossings of y − r, the first (the perturbation
+      itself) excluded;
+    * ``settling_time_s``: last time |y − r| > ``settle`` (0 if never);
+    * ``final_error_deg``: mean of y − r over the last 0.2 s.
+    """
+    dev = y_deg - r_deg
+    after = t >= release
+    da = dev[after]
+    ta = t[after]
+    sign = np.sign(da)
+    nz = sign != 0
+    # half-waves: runs of equal sign
+    s = sign[nz]
+    v = da[nz]
+    cuts = np.flatnonzero(np.diff(s) != 0) + 1
+    waves = np.split(np.abs(v), cuts) if len(v) else []
+    overshoots = int(sum(1 for w in waves[1:] if w.max() > band))
+    outside = np.flatnonzero(np.abs(dev) > settle)
+    settling = float(t[outside[-1]]) if len(outside) else 0.0
+    last = t >= t[-1] - 0.2
+    return {
+        "peak_deviation_deg": float(np.max(np.abs(da))) if len(da) else 0.0,
+        "overshoots": overshoots,
+        "settling_time_s": settling,
+        "final_error_deg": float(np.mean(dev[last])),
+        "release_time_s": float(release),
+        "time_of_peak_s": float(ta[np.argmax(np.abs(da))]) if len(da) else 0.0,
+    }
+
+
+SCENARIO = Armanda()
