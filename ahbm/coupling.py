@@ -86,7 +86,11 @@ def build_model(cfg: Config, delay_mode: str | None = None, edit=None) -> mujoco
                 sen.type = mujoco.mjtSensor.mjSENS_FRAMEPOS
                 sen.objtype = mujoco.mjtObj.mjOBJ_SITE
                 sen.objname = s
-                sen.delay = n * ds
+                # Zero-order hold reads the newest sample at or before t − delay.  The
+                # sample times are sums of Δt and drift by ulps, so asking exactly
+                # N samples back picks N or N+1 at random; half a sample less
+                # picks sample N every time.
+                sen.delay = (n - 0.5) * ds if n else 0.0
                 sen.nsample = n + 1
                 if ds > cfg.simulation.timestep * (1 + 1e-9):
                     sen.interval = [ds, 0.0]
@@ -160,10 +164,14 @@ class HandleLoad:
         self.vadr = model.jnt_dofadr[self.jid]
         self.bid = model.body(body).id
         self.s0, self.s1 = (model.site(s).id for s in segment)
+        self.dt = model.opt.timestep
         self.F = 0.0
 
     def apply(self, m, d) -> None:
-        F = self.perturbation.force(d.time, float(d.qpos[self.qadr]), float(d.qvel[self.vadr]))
+        # Time on the step grid: d.time accumulates Δt and drifts by ulps, which
+        # would move a switch at 0.3 s by a whole step.
+        t = round(d.time / self.dt) * self.dt
+        F = self.perturbation.force(t, float(d.qpos[self.qadr]), float(d.qvel[self.vadr]))
         frc = d.xfrc_applied[self.bid]
         if F == 0.0:
             if self.F != 0.0:
