@@ -56,6 +56,12 @@ def build_parser() -> argparse.ArgumentParser:
                        description="ARMANDA elbow: constrained extension of the elbow, release, "
                                    "and the reflexive controller bringing it back to r.")
     _add_run_options(p, "armanda")
+    p = sub.add_parser("sled", formatter_class=_FMT,
+                       help="seated 1 g sled pulse (thesis §6.2)",
+                       description="Seated occupant on a rigid seat: settling under gravity, then a 1 g "
+                                   "forward seat pulse from 0.5 s to 0.8 s; lumbar, cervical and head "
+                                   "controllers hold the posture.")
+    _add_run_options(p, "sled")
     p = sub.add_parser("config", formatter_class=_FMT,
                        help="print a scenario's complete resolved configuration as TOML",
                        description="Print the complete resolved configuration; --config accepts it back.")
@@ -102,7 +108,7 @@ def cmd_scenario(args) -> int:
     return res.exit_code
 
 
-COMMANDS = {"config": cmd_config, "armanda": cmd_scenario}
+COMMANDS = {"config": cmd_config, "armanda": cmd_scenario, "sled": cmd_scenario}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -187,6 +187,34 @@ class HandleLoad:
         frc[:3] = (nx * s, ny * s, nz * s)
 
 
+class SeatFrameLoad:
+    """The sled pulse, simulated in the seat's frame.
+
+    The seat is MuJoCo's world.  A seat accelerating at a(t) along +x is, for
+    everything on it, the same as a uniform inertial field −a(t) along x, which
+    is exactly what gravity is to MuJoCo: so each step gravity is set to
+    (−a(t), 0, g).  The seat's ground-frame velocity is the running integral of
+    the acceleration actually applied, step by step (rectangle rule, the same
+    zero-order hold the simulation sees), so ``seat_vx`` shows the Δv the
+    occupant really received.
+    """
+
+    def __init__(self, model, pulse, gravity: float) -> None:
+        self.pulse = pulse
+        self.g = gravity
+        self.dt = model.opt.timestep
+        self.a = 0.0
+        self.seat_vx = 0.0
+
+    def apply(self, m, d) -> None:
+        t = round(d.time / self.dt) * self.dt
+        self.seat_vx += self.a * self.dt          # the acceleration applied over the last step
+        a = self.pulse.acceleration(t)
+        self.a = a
+        m.opt.gravity[0] = -a
+        m.opt.gravity[2] = self.g
+
+
 class ClosedLoop:
     """Controller ↔ MuJoCo: read points, advance the controller once, write ctrl."""
 

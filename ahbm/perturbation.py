@@ -70,3 +70,21 @@ class ForcePulse:
 
     def force(self, t: float, q: float, qdot: float) -> float:
         return self.force_N if self.start <= t < self.start + self.duration else 0.0
+
+
+@dataclass(frozen=True)
+class SledPulse:
+    """The seat's acceleration along x (Eq 6.2): ``accel`` from ``start`` to ``end``, else 0.
+
+    Both ends are included, as in Eq 6.2 (500 ms ≤ t ≤ 800 ms)."""
+
+    start: float
+    end: float
+    accel: float
+
+    def acceleration(self, t: float) -> float:
+        return self.accel if self.start <= t <= self.end else 0.0
+
+    @property
+    def delta_v(self) -> float:
+        return self.accel * (self.end - self.start)

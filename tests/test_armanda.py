@@ -1,4 +1,3 @@
-import csv
 import json
 import math
 import subprocess
@@ -22,15 +21,7 @@ ARM26_LOPT = {"TRIlong": 0.134, "TRIlat": 0.1138, "TRImed": 0.1138,
               "BIClong": 0.1157, "BICshort": 0.1321, "BRA": 0.0858}
 
 
-def read(path):
-    with open(path) as f:
-        rows = list(csv.reader(f))
-    return rows[0], np.array(rows[1:], dtype=float)
-
-
-def col(table, name):
-    cols, arr = table
-    return arr[:, cols.index(name)]
+from equations import check_controller_files, col, read
 
 
 @pytest.fixture(scope="module")
@@ -128,39 +119,8 @@ def test_true_delay_overshoots_at_least_as_often_as_no_delay(armanda_runs):
     assert armanda_runs("true").metrics["overshoots"] >= armanda_runs("none", "delay.mode=none").metrics["overshoots"]
 
 
-def test_ctrl_var_obeys_delay_and_pid_row_to_row(armanda_runs):
-    res = armanda_runs("true")
-    cv = read(res.out / "ctrl_var.csv")
-    dt, N = 1e-4, 200
-    y, yd, r = col(cv, "elbow.y"), col(cv, "elbow.yd"), col(cv, "elbow.r")
-    e, ie, de, u = col(cv, "elbow.e"), col(cv, "elbow.ie"), col(cv, "elbow.dedt"), col(cv, "elbow.u")
-    assert np.allclose(np.diff(col(cv, "time")), dt, atol=1e-12)
-    np.testing.assert_allclose(yd[N:], y[:-N], atol=1e-10)            # SPEC §3, 12-digit CSV
-    np.testing.assert_allclose(yd[:N + 1], y[0], atol=1e-10)
-    np.testing.assert_allclose(e, r - yd, atol=1e-10)
-    np.testing.assert_allclose(ie[1:], ie[:-1] + (e[:-1] + e[1:]) / 2 * dt, atol=1e-10)
-    beta = dt / (dt + 0.005)
-    np.testing.assert_allclose(de[1:], de[:-1] + beta * ((e[1:] - e[:-1]) / dt - de[:-1]), atol=1e-6)
-    np.testing.assert_allclose(u, np.clip(0.307 * e + 0.068625 * de, -1, 1), atol=1e-9)
-
-
-def test_mexc_mact_obey_uctrl1_activation_row_to_row(armanda_runs):
-    res = armanda_runs("true")
-    dt = 1e-4
-    um, ne, na = (read(res.out / f) for f in ("mctrl.csv", "mexc.csv", "mact.csv"))
-    cv = read(res.out / "ctrl_var.csv")
-    u = col(cv, "elbow.u")
-    for m_ in FLEXORS + EXTENSORS:
-        w = 1 / 1.73 if m_ in FLEXORS else -1.0
-        cc = 0.05 * abs(w)
-        np.testing.assert_allclose(col(um, m_), np.maximum(u * w, 0) + cc, atol=1e-10)
-        x, E, A = col(um, m_), col(ne, m_), col(na, m_)
-        assert E[0] == pytest.approx(min(max(x[0], 0.005), 1)) and A[0] == E[0]
-        np.testing.assert_allclose(E[1:], np.clip(E[:-1] + (x[1:] - E[:-1]) * dt / (0.030 + dt), 0.005, 1),
-                                   atol=1e-10)
-        T = np.where(E[1:] > A[:-1], 0.005, 0.03)
-        np.testing.assert_allclose(A[1:], np.clip(A[:-1] + (E[1:] - A[:-1]) * dt / (T + dt), 0.005, 1),
-                                   atol=1e-10)
+def test_files_obey_delay_pid_recruitment_and_activation_row_to_row(armanda_runs):
+    check_controller_files(armanda_runs("true").out, load("armanda"))
 
 
 def test_native_and_true_delay_agree_within_one_sample(armanda_runs):

@@ -1,0 +1,138 @@
+"""Seated 1 g sled pulse (thesis §6.2, §7.2; SPEC §9).
+
+The occupant starts 5 mm above a rigid seat and settles under gravity; from
+0.5 s to 0.8 s the seat accelerates at 9.82 m/s² forward (Eq 6.2, Δv =
+2.946 m/s), pressing the occupant into the backrest while the head lags.  The
+lumbar, cervical and head controllers hold their initial angles.
+
+The simulation runs in the seat's frame (see ``ahbm.coupling.SeatFrameLoad``):
+a negative ``accel`` is a braking pulse that throws the occupant forward.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import plots
+from ..config import _f, _nonnegative, _positive
+from ..coupling import SeatFrameLoad
+from ..perturbation import SledPulse
+
+NAME = "sled"
+DEG = 180.0 / math.pi
+CONTROLLERS = ("lumbar", "cervical", "head")
+
+
+def _negative(v):
+    return None if v < 0 else "must be < 0 (gravity points down, −z)"
+
+
+@dataclass(frozen=True)
+class PulseParams:
+    start: float = _f(0.5, _nonnegative, "pulse start [s] (Eq 6.2)")
+    end: float = _f(0.8, _positive, "pulse end [s] (Eq 6.2)")
+    accel: float = _f(9.82, None, "seat acceleration along +x [m/s²]; negative = braking")
+    gravity: float = _f(-9.82, _negative, "gravity along z [m/s²] (Eq 6.1)")
+
+
+class Sled:
+    name = NAME
+    extra_schemas = {"pulse": PulseParams}
+    n_state_columns = 9
+
+    def edit_spec(self, cfg, spec) -> None:
+        pass
+
+    def prepare(self, cfg, model, data):
+        p = cfg.extra["pulse"]
+        if p["end"] < p["start"]:
+            from ..config import ConfigError
+            raise ConfigError("pulse.end", f"must be >= pulse.start ({p['start']}) (got {p['end']})")
+        self.pulse = SledPulse(p["start"], p["end"], p["accel"])
+        self.load = SeatFrameLoad(model, self.pulse, p["gravity"])
+        model.opt.gravity[:] = (0.0, 0.0, p["gravity"])
+        import mujoco
+        mujoco.mj_kinematics(model, data)
+        self._head = model.body("head").id
+        self._t1, self._hcog = model.site("T1").id, model.site("HCoG").id
+        self._pelvis_z = model.joint("root_z").dofadr[0]
+        self._head0 = self._head_angle(data)
+        return self.load
+
+    def _head_angle(self, d) -> float:
+        R = d.xmat[self._head]            # row-major 3×3: the head's z axis is column 2
+        return math.atan2(R[2], R[8])
+
+    def kinematics_columns(self, cfg, model) -> list[str]:
+        return [f"{c}_deg" for c in cfg.controller_names] + [
+            "head_x_rel_T1_mm", "head_z_rel_T1_mm", "head_rot_deg", "seat_vx_mps",
+            "seat_ax_mps2", "pelvis_vz_mps"]
+
+    def state_row(self, m, d, y_live) -> list[float]:
+        x = d.site_xpos
+        h, t1 = x[self._hcog], x[self._t1]
+        return [v * DEG for v in y_live] + [
+            (h[0] - t1[0]) * 1000.0, (h[2] - t1[2]) * 1000.0,
+            (self._head_angle(d) - self._head0) * DEG, self.load.seat_vx, self.load.a,
+            float(d.qvel[self._pelvis_z])]
+
+    def after_step_row(self, m, d) -> list[float]:
+        return []
+
+    def metrics(self, cfg, tables, controller) -> dict:
+        kin = tables["kinematics"]
+        t = plots.column(kin, "time")
+        after = t >= self.pulse.start
+        out = {}
+
+        def peak(name):
+            v = plots.column(kin, name)[after]
+            return float(v[np.argmax(np.abs(v))]) if len(v) else 0.0
+
+        for c in cfg.controller_names:
+            out[f"peak_{c}_deg"] = peak(f"{c}_deg")
+        for axis in ("x", "z"):
+            v = plots.column(kin, f"head_{axis}_rel_T1_mm")
+            i0 = int(np.searchsorted(t, self.pulse.start))
+            dv = v[after] - v[min(i0, len(v) - 1)]
+            out[f"peak_head_d{axis}_rel_T1_mm"] = float(dv[np.argmax(np.abs(dv))]) if len(dv) else 0.0
+        out["peak_head_rot_deg"] = peak("head_rot_deg")
+        seat = plots.column(kin, "seat_vx_mps")
+        out["seat_delta_v_mps"] = float(seat[-1] - seat[0])
+        act_cols, act = tables["mact"]
+        out["peak_activation"] = {m: float(np.max(act[:, i])) for i, m in enumerate(act_cols) if m != "time"}
+        return out
+
+    def plots(self, cfg, tables, controller, out) -> None:
+        mode = cfg.delay.mode
+        kin = tables["kinematics"]
+        t = plots.column(kin, "time")
+        fig, ax = plots.plt.subplots(figsize=(7, 3.8))
+        ax.plot(t, plots.column(kin, "head_x_rel_T1_mm"), color="k", label="x")
+        ax.plot(t, plots.column(kin, "head_z_rel_T1_mm"), color="0.5", ls="--", label="z")
+        ax.axvspan(self.pulse.start, self.pulse.end, color="0.92")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("head CoG relative to T1 [mm]")
+        ax.set_title(f"Head CoG relative to T1, delay {mode} (Fig 7-14)")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        plots.save(fig, out / "head_displacement.png")
+        fig, ax = plots.plt.subplots(figsize=(7, 3.8))
+        ax.plot(t, plots.column(kin, "head_rot_deg"), color="k")
+        ax.axvspan(self.pulse.start, self.pulse.end, color="0.92")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("head rotation about y [deg]")
+        ax.set_title(f"Head rotation, delay {mode} (Fig 7-15)")
+        fig.tight_layout()
+        plots.save(fig, out / "head_rotation.png")
+        figs = {"lumbar": "7-16, 7-17", "cervical": "7-18, 7-19", "head": "7-20, 7-21"}
+        for c in cfg.controller_names:
+            plots.angle_and_u(tables["ctrl_var"], c, out / f"{c}_angle_u.png",
+                              f"{c} controller, delay {mode} (Fig {figs.get(c, '')})")
+            plots.flexor_extensor(tables["mact"], cfg.recruitment, c, out / f"{c}_activation.png", "N_a",
+                                  f"{c} muscle activation, delay {mode} (Fig {figs.get(c, '')})")
+
+
+SCENARIO = Sled()

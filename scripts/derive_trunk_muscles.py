@@ -1,0 +1,117 @@
+"""Derive the placement of the backrest and the muscles' length ranges of
+models/seated_trunk.xml from the occupant's geometry.
+
+* Backrest: a flat board whose face is the rear common tangent of the buttock
+  and of the upper back at the initial posture, 2 mm behind both, its bottom on
+  the seat pan and its top level with the clavicle (taken as the height of T1,
+  thesis §6.2).
+* lengthrange of each muscle: min/max muscle–tendon length over a grid of the
+  lumbar, lower-neck and upper-neck ranges of motion (MuJoCo then maps it to
+  its normalised operating range, gainprm range 0.75–1.05).
+
+    python scripts/derive_trunk_muscles.py          # print
+    python scripts/derive_trunk_muscles.py --write  # write into models/seated_trunk.xml
+"""
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import re
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+XML = Path(__file__).resolve().parent.parent / "models" / "seated_trunk.xml"
+GAP = 0.002
+SEAT_TOP = 0.45
+
+
+BACKREST = re.compile(r'pos="(BACKREST_POS|[-\d.]+ 0 [-\d.]+)"\s+axisangle="0 1 0 [-\d.]+"\s+'
+                      r'size="0.02 0.25 (BACKREST_HALF|[-\d.]+)"')
+
+
+def _compilable(text: str) -> str:
+    """The file with any earlier (or placeholder) derived numbers made harmless."""
+    text = BACKREST.sub('pos="-0.5 0 0.7" axisangle="0 1 0 0" size="0.02 0.25 0.2"', text)
+    return re.sub(r'lengthrange="[^"]*"', 'lengthrange="0 1"', text)
+
+
+def derive(text: str):
+    m = mujoco.MjModel.from_xml_string(_compilable(text))
+    d = mujoco.MjData(m)
+    mujoco.mj_kinematics(m, d)
+    # Backrest face: the rear common tangent of the buttock and of the back's upper
+    # end (both as circles in the sagittal plane), moved back by GAP.
+    c1 = d.geom_xpos[m.geom("buttock").id][[0, 2]]
+    r1 = m.geom_size[m.geom("buttock").id][0]
+    gb = m.geom("back").id
+    Rb = d.geom_xmat[gb].reshape(3, 3)
+    ends = [d.geom_xpos[gb] + s * m.geom_size[gb][1] * Rb[:, 2] for s in (-1, 1)]
+    c2 = max(ends, key=lambda p: p[2])[[0, 2]]
+    r2 = m.geom_size[gb][0]
+    dv = c2 - c1
+    L = math.hypot(*dv)
+    alpha = math.atan2(dv[1], dv[0])
+    phis = [alpha + s * math.acos((r2 - r1) / L) for s in (1, -1)]
+    phi = max(phis, key=lambda f: math.cos(f))          # normal pointing forward (+x)
+    n = np.array([math.cos(phi), math.sin(phi)])
+    tvec = np.array([-n[1], n[0]])
+    if tvec[1] < 0:
+        tvec = -tvec                                     # along the face, upwards
+    h = n @ c1 - r1 - GAP                                # face: n·p = h
+    t1_z = d.site("T1").xpos[2]
+    p0 = c1 - (r1 + GAP) * n                             # a point on the face
+    s_bot = (SEAT_TOP - p0[1]) / tvec[1]
+    s_top = (t1_z - p0[1]) / tvec[1]
+    mid2 = p0 + 0.5 * (s_bot + s_top) * tvec - 0.02 * n  # box half-thickness 0.02
+    mid = np.array([mid2[0], 0.0, mid2[1]])
+    half_len = 0.5 * (s_top - s_bot)
+    recline = -phi                                       # rotation about +y of the box
+    assert abs(n @ (c2) - h - r2 - GAP) < 1e-9
+    # Length ranges over the joints' ranges of motion.
+    joints = [m.joint(n) for n in ("lumbar", "lower_neck", "upper_neck")]
+    grids = [np.linspace(j.range[0], j.range[1], 19) for j in joints]
+    lo = np.full(m.nu, np.inf)
+    hi = np.full(m.nu, -np.inf)
+    for qs in itertools.product(*grids):
+        for j, q in zip(joints, qs):
+            d.qpos[j.qposadr[0]] = q
+        mujoco.mj_fwdPosition(m, d)
+        lo = np.minimum(lo, d.actuator_length)
+        hi = np.maximum(hi, d.actuator_length)
+    names = [m.actuator(a).name for a in range(m.nu)]
+    return (mid, half_len, t1_z, recline), dict(zip(names, zip(lo, hi)))
+
+
+def write(text: str, backrest, ranges) -> str:
+    mid, half_len, _, recline = backrest
+    text, n = BACKREST.subn(f'pos="{mid[0]:.4f} 0 {mid[2]:.4f}" axisangle="0 1 0 {recline:.5f}" '
+                            f'size="0.02 0.25 {half_len:.4f}"', text)
+    assert n == 1
+    for name, (lo, hi) in ranges.items():
+        text, n = re.subn(rf'(<general name="{name}" tendon="\w+" lengthrange=")[^"]*"',
+                          rf'\g<1>{lo:.5f} {hi:.5f}"', text)
+        assert n == 1, name
+    return text
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--write", action="store_true")
+    args = ap.parse_args()
+    text = XML.read_text()
+    backrest, ranges = derive(text)
+    mid, half_len, t1_z, recline = backrest
+    print(f"backrest centre ({mid[0]:.4f}, {mid[2]:.4f}), half length {half_len:.4f}, "
+          f"recline {math.degrees(-recline):.1f} deg, top at T1 z = {t1_z:.4f}")
+    for name, (lo, hi) in ranges.items():
+        print(f"{name:<10}{lo:9.4f}{hi:9.4f}")
+    if args.write:
+        XML.write_text(write(text, backrest, ranges))
+        print(f"wrote {XML}")
+
+
+if __name__ == "__main__":
+    main()

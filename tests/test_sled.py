@@ -1,0 +1,112 @@
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from ahbm import scenarios
+from ahbm.config import load
+from ahbm.coupling import resolve_model_path
+from ahbm.run import run
+from equations import check_controller_files, col, read
+
+
+@pytest.fixture(scope="module")
+def sled_runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("sled")
+    cache = {}
+
+    def get(label, *sets, passive=False):
+        key = (label, sets, passive)
+        if key not in cache:
+            cache[key] = run(scenarios.get("sled"), load("sled", sets=list(sets)), base / label,
+                             passive=passive, plots=False)
+        return cache[key]
+    return get
+
+
+def test_model_facts():
+    m = mujoco.MjModel.from_xml_path(str(resolve_model_path("seated_trunk.xml")))
+    for s in ("sacrum", "T10", "T1", "AO", "HCoG"):
+        m.site(s)
+    assert m.body_subtreemass[m.body("pelvis").id] == pytest.approx(73.0, abs=0.01)
+    cfg = load("sled")
+    assert sorted(m.actuator(a).name for a in range(m.nu)) == sorted(cfg.recruitment)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    M = np.zeros((m.nu, m.nv))
+    mujoco.mju_sparse2dense(M, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+    dof = {n: m.joint(n).dofadr[0] for n in ("lumbar", "lower_neck", "upper_neck")}
+    # Each muscle flexes (+) or extends (−) the joints of its controllers as its recruitment says.
+    joint_of = {"lumbar": ["lumbar"], "cervical": ["lower_neck"], "head": ["upper_neck"]}
+    for a in range(m.nu):
+        for c, w in cfg.recruitment[m.actuator(a).name].items():
+            for j in joint_of[c]:
+                arm = -M[a, dof[j]]
+                assert np.sign(arm) == np.sign(w) and abs(arm) > 0.005, (m.actuator(a).name, j, arm)
+    # The backrest's top is level with T1 (the clavicle).
+    g = m.geom("backrest").id
+    R = d.geom_xmat[g].reshape(3, 3)
+    top = d.geom_xpos[g] + m.geom_size[g][2] * R[:, 2]
+    corner = top + m.geom_size[g][0] * R[:, 0]
+    assert abs(max(top[2], corner[2]) - d.site("T1").xpos[2]) < 0.01
+
+
+def test_settled_before_the_pulse(sled_runs):
+    kin = read(sled_runs("true").out / "kinematics.csv")
+    t = col(kin, "time")
+    i = int(np.searchsorted(t, 0.5 - 1e-9))
+    assert abs(col(kin, "pelvis_vz_mps")[i]) < 0.01
+    for c in ("lumbar", "cervical", "head"):
+        assert abs(col(kin, f"{c}_deg")[i]) < 2.0, c
+    # It did start above the seat and fall onto it.
+    assert np.min(col(kin, "pelvis_vz_mps")) < -0.05
+
+
+def test_seat_delta_v(sled_runs):
+    kin = read(sled_runs("true").out / "kinematics.csv")
+    v = col(kin, "seat_vx_mps")
+    t = col(kin, "time")
+    assert v[-1] - v[0] == pytest.approx(9.82 * 0.3, rel=5e-3)      # 2.946 m/s
+    assert np.all(v[t < 0.5] == 0.0)
+    assert np.all(np.diff(v) >= 0)
+
+
+def test_backrest_limits_lumbar_rotation(sled_runs):
+    mt = sled_runs("true").metrics
+    assert abs(mt["peak_lumbar_deg"]) < 0.5 * abs(mt["peak_cervical_deg"])
+    assert abs(mt["peak_lumbar_deg"]) < 0.5 * abs(mt["peak_head_deg"])
+
+
+def test_feedback_reduces_head_motion(sled_runs):
+    act, pas = sled_runs("true").metrics, sled_runs("passive", passive=True).metrics
+    assert abs(act["peak_head_rot_deg"]) < abs(pas["peak_head_rot_deg"])
+    assert abs(act["peak_head_dx_rel_T1_mm"]) < abs(pas["peak_head_dx_rel_T1_mm"])
+    assert math.hypot(act["peak_head_dx_rel_T1_mm"], act["peak_head_dz_rel_T1_mm"]) < math.hypot(
+        pas["peak_head_dx_rel_T1_mm"], pas["peak_head_dz_rel_T1_mm"])
+
+
+def test_pulse_extends_neck_and_head_and_flexors_respond(sled_runs):
+    res = sled_runs("true")
+    kin, act = read(res.out / "kinematics.csv"), read(res.out / "mact.csv")
+    cfg = load("sled")
+    t = col(kin, "time")
+    pulse = (t >= 0.5) & (t <= 0.8)
+    for c in ("cervical", "head"):
+        assert col(kin, f"{c}_deg")[pulse].min() < -2.0          # pushed into extension
+        flexors = [m for m, row in cfg.recruitment.items() if row.get(c, 0) > 0]
+        for m in flexors:
+            cc = sum(cfg.controllers[k].cc * abs(w) for k, w in cfg.recruitment[m].items())
+            assert col(act, m)[pulse].max() > cc + 0.05, (c, m)
+
+
+def test_sled_files_obey_the_equations(sled_runs):
+    check_controller_files(sled_runs("true").out, load("sled"))
+
+
+def test_braking_pulse_is_one_setting_away(sled_runs):
+    res = sled_runs("braking", "pulse.accel=-9.82")
+    assert res.metrics["seat_delta_v_mps"] == pytest.approx(-2.946, rel=5e-3)
+    # Thrown forward, off the backrest: the trunk and neck flex, the head moves ahead of T1.
+    assert res.metrics["peak_lumbar_deg"] > 5 and res.metrics["peak_cervical_deg"] > 2
+    assert res.metrics["peak_head_dx_rel_T1_mm"] > 5
