@@ -62,6 +62,24 @@ def build_parser() -> argparse.ArgumentParser:
                                    "forward seat pulse from 0.5 s to 0.8 s; lumbar, cervical and head "
                                    "controllers hold the posture.")
     _add_run_options(p, "sled")
+    p = sub.add_parser("compare", formatter_class=_FMT,
+                       help="the LCM filter against a true neural delay, in time, frequency and closed loop",
+                       description="Run each scenario with delay true, lcm and none (everything else equal) "
+                                   "and compare: overlays, metrics, delay frequency responses, activation step, "
+                                   "elbow admittance and critical gain; writes compare.md.")
+    p.add_argument("--scenario", choices=["armanda", "sled", "all"], default="all",
+                   help="which scenario(s) to compare")
+    p.add_argument("--out", metavar="DIR", default="runs/compare", help="output directory")
+    p.add_argument("--force", action="store_true", help="replace DIR if it exists")
+    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: all cores)")
+    _add_config_options(p)
+    p = sub.add_parser("demo", formatter_class=_FMT,
+                       help="the newcomer's tour: both scenarios, the comparison, all figures, index.md",
+                       description="Run both scenarios and the delay comparison with the thesis's parameters "
+                                   "and write every figure plus index.md linking them.")
+    p.add_argument("--out", metavar="DIR", default="runs/demo", help="output directory")
+    p.add_argument("--force", action="store_true", help="replace DIR if it exists")
+    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: all cores)")
     p = sub.add_parser("config", formatter_class=_FMT,
                        help="print a scenario's complete resolved configuration as TOML",
                        description="Print the complete resolved configuration; --config accepts it back.")
@@ -108,7 +126,27 @@ def cmd_scenario(args) -> int:
     return res.exit_code
 
 
-COMMANDS = {"config": cmd_config, "armanda": cmd_scenario, "sled": cmd_scenario}
+def cmd_compare(args) -> int:
+    from .compare import compare
+    names = ["armanda", "sled"] if args.scenario == "all" else [args.scenario]
+    if args.config is not None and len(names) > 1:
+        print("ahbm: error: --config applies to one scenario; use --scenario armanda or sled", file=sys.stderr)
+        return 2
+    print(f"comparing delay models on {', '.join(names)} …", flush=True)
+    out = compare(names, Path(args.out), args.config, args.sets, args.force, workers=args.workers,
+                  progress=lambda m: print(m, flush=True))
+    print(f"results in {out}; read {out / 'compare.md'}")
+    return 0
+
+
+def cmd_demo(args) -> int:
+    from .demo import demo
+    demo(Path(args.out), force=args.force, workers=args.workers, progress=lambda m: print(m, flush=True))
+    return 0
+
+
+COMMANDS = {"config": cmd_config, "armanda": cmd_scenario, "sled": cmd_scenario,
+            "compare": cmd_compare, "demo": cmd_demo}
 
 
 def main(argv: list[str] | None = None) -> int:

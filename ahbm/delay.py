@@ -5,6 +5,7 @@ attribute ``delay_used`` (seconds) — so a scenario swaps them by name:
 
 * :class:`TrueDelay`, the ``uctrl1`` subroutine's circular sample-and-hold buffer;
 * :class:`LcmFilterDelay`, the Load Curve Method's first-order low-pass stand-in;
+* :class:`PadeDelay`, the [N/N] Padé approximant of the delay (modes ``pade1``…``pade4``);
 * :class:`NoDelay`, y_d = y (thesis §7.1.1, "neural delay excluded").
 
 The first ``update`` after ``reset`` is the first cycle, at t0.
@@ -12,6 +13,8 @@ The first ``update`` after ``reset`` is the first cycle, at t0.
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 
 def samples_for(seconds: float, interval: float) -> int:
@@ -89,17 +92,18 @@ class TrueDelay:
 class LcmFilterDelay:
     """First-order low-pass ``G(s) = 1/(T s + 1)`` standing in for the delay (Eq 5.1).
 
-    Discretisation: the exact (step-invariant) solution of ``T dy_d/dt = y − y_d``
-    with y held at the current sample over the step,
+    Discretisation: the bilinear (Tustin) transform of ``T dy_d/dt = y − y_d``,
 
-        y_d,n = y_d,n−1 + (1 − e^{−Δt/T}) (y_n − y_d,n−1),      y_d,0 = y_0.
+        y_d,n = y_d,n−1 + Δt/(2T + Δt) · (y_n + y_n−1 − 2 y_d,n−1),      y_d,0 = y_0.
 
     Why this one: the LCM is a continuous mass–damper system integrated by
     LS-DYNA with a tiny explicit step, so the reference is the continuous filter
-    itself.  The exact exponential reproduces its step response at every sample
-    (63.2 % at t = T exactly), is stable for any Δt/T, and for Δt ≪ T differs
-    from forward/backward Euler only by O((Δt/T)²).  Its frequency response
-    matches ``1/√(1+(ωT)²)``, ``−atan(ωT)`` up to an O(ωΔt) phase term.
+    itself, and the comparison with the true delay is made in frequency
+    (Fig 7-2).  Tustin reproduces ``1/√(1+(ωT)²)`` and ``−atan(ωT)`` to
+    O((ωΔt)²) — the one-sided exponential or Euler forms carry a half-sample
+    phase lead or lag, O(ωΔt), 1 % of the phase at 50 Hz — is stable for any
+    Δt/T, and its step response reaches 63.2 % within a step of t = T.
+    Works on floats or, element-wise, on numpy arrays (for frequency sweeps).
     """
 
     def __init__(self, T: float, dt: float) -> None:
@@ -110,20 +114,102 @@ class LcmFilterDelay:
         self.T = T
         self.delay_used = T          # the low-frequency phase delay φ/ω → T
         self.rounded = False
-        self._alpha = -math.expm1(-dt / T)
+        self._beta = dt / (2.0 * T + dt)
         self.reset()
 
     def reset(self) -> None:
         self._started = False
+        self._y_prev = 0.0
         self.y_d = 0.0
 
-    def update(self, y: float) -> float:
+    def update(self, y):
         if self._started:
-            self.y_d += self._alpha * (y - self.y_d)
+            self.y_d = self.y_d + self._beta * (y + self._y_prev - 2.0 * self.y_d)
         else:
             self._started = True
             self.y_d = y
+        self._y_prev = y
         return self.y_d
+
+
+def pade_coefficients(order: int, T: float) -> tuple[list[float], list[float]]:
+    """Numerator and denominator of the [N/N] Padé approximant of e^{−sT},
+    highest power of s first (numpy/scipy convention).
+
+        e^{−sT} ≈ Σ_k c_k (−sT)^k / Σ_k c_k (sT)^k,   c_k = (2N−k)! N! / ((2N)! k! (N−k)!)
+    """
+    N = int(order)
+    c = [math.factorial(2 * N - k) * math.factorial(N)
+         / (math.factorial(2 * N) * math.factorial(k) * math.factorial(N - k)) for k in range(N + 1)]
+    num = [c[k] * (-T) ** k for k in range(N, -1, -1)]
+    den = [c[k] * T ** k for k in range(N, -1, -1)]
+    return num, den
+
+
+class PadeDelay:
+    """The delay e^{−sT_de} replaced by its [N/N] Padé approximant (N = 1…4).
+
+    Like the LCM's first-order filter this is a finite-dimensional linear filter —
+    buildable from LS-DYNA's mass–damper elements, as §8.1.2 asks ("more complex
+    filters that model a frequency independent time delay") — but it keeps unit
+    gain at every frequency and matches the delay's phase to order 2N.
+
+    Discretisation: the bilinear (Tustin) transform of the continuous state-space
+    form.  It maps the stable continuous filter to a stable discrete one for any
+    Δt, keeps the all-pass unit gain exactly, and warps frequency only by
+    O((ωΔt)²) — at 50 Hz and Δt = 0.1 ms, 1e-4 relative.  The state starts at the
+    steady state of y(t0), so y_d(t0) = y(t0) like the other delays.
+    Works on floats or, element-wise, on numpy arrays (for frequency sweeps).
+    """
+
+    def __init__(self, order: int, T: float, dt: float) -> None:
+        if order not in (1, 2, 3, 4):
+            raise ValueError(f"Padé order must be 1 to 4 (got {order})")
+        if not (T > 0.0 and math.isfinite(T)):
+            raise ValueError(f"Tde must be > 0 for a Padé delay (got {T})")
+        from scipy import signal
+
+        self.order, self.T = order, T
+        self.delay_used = T
+        self.rounded = False
+        num, den = pade_coefficients(order, T)
+        A, B, C, D = signal.tf2ss(num, den)
+        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), dt, method="bilinear")
+        self._A = Ad.tolist()
+        self._B = Bd[:, 0].tolist()
+        self._C = Cd[0].tolist()
+        self._D = float(Dd[0, 0])
+        self._An, self._Bn, self._Cn = Ad, Bd[:, :1], Cd[0]      # for array inputs
+        # x_ss = (I − A)^{-1} B: the state for a constant input of 1.
+        self._xss = np.linalg.solve(np.eye(order) - Ad, Bd[:, 0]).tolist()
+        self.reset()
+
+    def reset(self) -> None:
+        self._started = False
+        self._x = [0.0] * self.order
+        self.y_d = 0.0
+
+    def update(self, y):
+        if not self._started:
+            self._started = True
+            self._x = [v * y for v in self._xss]
+            if not isinstance(y, float):
+                self._x = np.array(self._x)
+        if not isinstance(y, float):        # numpy array input: one matrix product per step
+            x = self._x
+            out = self._Cn @ x + self._D * y
+            self._x = self._An @ x + self._Bn * y
+            self.y_d = out
+            return out
+        x, A, B, C = self._x, self._A, self._B, self._C
+        n = self.order
+        out = self._D * y
+        for i in range(n):
+            out = out + C[i] * x[i]
+        self._x = [sum((A[i][j] * x[j] for j in range(1, n)), A[i][0] * x[0]) + B[i] * y
+                   for i in range(n)]
+        self.y_d = out
+        return out
 
 
 class NoDelay:
@@ -143,7 +229,7 @@ class NoDelay:
         return y
 
 
-DELAY_MODES = ("true", "lcm", "none", "native")
+DELAY_MODES = ("true", "lcm", "none", "native", "pade1", "pade2", "pade3", "pade4")
 
 
 def make_delay(mode: str, Tde: float, dt: float, sample_interval: float | None = None,
@@ -160,4 +246,6 @@ def make_delay(mode: str, Tde: float, dt: float, sample_interval: float | None =
         return LcmFilterDelay(T, dt) if T > 0.0 else NoDelay()
     if mode in ("none", "native"):
         return NoDelay()
+    if mode.startswith("pade") and mode[4:] in ("1", "2", "3", "4"):
+        return PadeDelay(int(mode[4:]), Tde, dt) if Tde > 0.0 else NoDelay()
     raise ValueError(f"unknown delay mode {mode!r}; expected one of {', '.join(DELAY_MODES)}")

@@ -88,3 +88,44 @@ class SledPulse:
     @property
     def delta_v(self) -> float:
         return self.accel * (self.end - self.start)
+
+
+@dataclass(frozen=True)
+class Multisine:
+    """Random-phase multisine force at the handle (de Vlugt et al. 2003's perturbation).
+
+    F(t) = Σ_k A cos(2π f_k t + φ_k) over the lines f_k = k/period within
+    [f_lo, f_hi], equal amplitudes scaled so the RMS is ``rms``; phases drawn
+    from a seeded generator, so the signal is the same every run.  Periodic in
+    ``period``: an estimate over whole periods has no leakage."""
+
+    freqs: tuple
+    amps: tuple
+    phases: tuple
+    period: float
+
+    @classmethod
+    def design(cls, rms: float, f_lo: float, f_hi: float, period: float, seed: int) -> "Multisine":
+        import numpy as np
+        f0 = 1.0 / period
+        k = np.arange(int(math.ceil(f_lo / f0 - 1e-9)), int(math.floor(f_hi / f0 + 1e-9)) + 1)
+        if len(k) == 0:
+            raise ValueError(f"no multisine line between {f_lo} and {f_hi} Hz at a {period} s period")
+        rng = np.random.default_rng(seed)
+        phases = rng.uniform(0, 2 * np.pi, len(k))
+        amp = rms * math.sqrt(2.0 / len(k))          # each line contributes A²/2 to the power
+        return cls(tuple((k * f0).tolist()), tuple([amp] * len(k)), tuple(phases.tolist()), period)
+
+    @property
+    def release_time(self) -> float:
+        return 0.0
+
+    def __post_init__(self) -> None:
+        import numpy as np
+        object.__setattr__(self, "_w", 2 * np.pi * np.array(self.freqs))
+        object.__setattr__(self, "_a", np.array(self.amps))
+        object.__setattr__(self, "_p", np.array(self.phases))
+
+    def force(self, t: float, q: float = 0.0, qdot: float = 0.0) -> float:
+        import numpy as np
+        return float(self._a @ np.cos(self._w * t + self._p))

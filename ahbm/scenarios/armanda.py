@@ -15,21 +15,27 @@ import numpy as np
 from .. import plots
 from ..config import _f, _nonnegative, _one_of, _positive
 from ..coupling import HandleLoad
-from ..perturbation import ConstrainedRotation, ForcePulse
+from ..metrics import response_metrics
+from ..perturbation import ConstrainedRotation, ForcePulse, Multisine
 
 NAME = "armanda"
-KINDS = ("constrained_rotation", "force_pulse")
+KINDS = ("constrained_rotation", "force_pulse", "multisine")
 
 
 @dataclass(frozen=True)
 class PerturbationParams:
-    kind: str = _f("constrained_rotation", _one_of(KINDS), "constrained_rotation | force_pulse")
+    kind: str = _f("constrained_rotation", _one_of(KINDS), "constrained_rotation | force_pulse | multisine")
     amplitude: float = _f(-0.26, None, "constrained rotation from r [rad], negative = extension")
     ramp: float = _f(0.1, _positive, "half-cosine ramp duration [s]")
     hold_until: float = _f(0.3, _positive, "release time of the constrained rotation [s]")
     force: float = _f(20.0, None, "force pulse at the handle [N], positive towards flexion")
     start: float = _f(0.1, _nonnegative, "force pulse start [s]")
     pulse_duration: float = _f(0.05, _positive, "force pulse duration [s]")
+    ms_rms: float = _f(5.0, _positive, "multisine force RMS at the handle [N]")
+    ms_f_lo: float = _f(0.5, _positive, "multisine lowest frequency [Hz]")
+    ms_f_hi: float = _f(20.0, _positive, "multisine highest frequency [Hz]")
+    ms_period: float = _f(2.0, _positive, "multisine period [s]; its lines are multiples of 1/period")
+    ms_seed: int = _f(1, None, "seed of the multisine's random phases")
 
 
 @dataclass(frozen=True)
@@ -61,12 +67,19 @@ class Armanda:
         if p["kind"] == "constrained_rotation":
             pert = ConstrainedRotation(r, p["amplitude"], p["ramp"], p["hold_until"],
                                        man["drive_stiffness"], man["drive_damping"], lever)
-        else:
+        elif p["kind"] == "force_pulse":
             pert = ForcePulse(p["force"], p["start"], p["pulse_duration"])
+        else:
+            pert = Multisine.design(p["ms_rms"], p["ms_f_lo"], p["ms_f_hi"], p["ms_period"], p["ms_seed"])
         self.perturbation = pert
         self.load = HandleLoad(model, data, pert, "elbow", "handle", ("elbow", "wrist"))
         self._dof = model.joint("elbow").dofadr[0]
         return self.load
+
+    def analysis_start(self, cfg) -> float:
+        """Where a response is measured from: the release of the constrained rotation."""
+        p = cfg.extra["perturbation"]
+        return p["hold_until"] if p["kind"] == "constrained_rotation" else 0.0
 
     def kinematics_columns(self, cfg, model) -> list[str]:
         return (["elbow_deg", "elbow_dps", "handle_force_N"]
@@ -83,7 +96,7 @@ class Armanda:
         t = plots.column(kin, "time")
         y = plots.column(kin, "elbow_deg")
         r = cfg.controllers["elbow"].r * DEG
-        return elbow_metrics(t, y, r, self.perturbation.release_time)
+        return response_metrics(t, y, r, self.perturbation.release_time)
 
     def plots(self, cfg, tables, controller, out) -> None:
         mode = cfg.delay.mode
@@ -95,41 +108,6 @@ class Armanda:
                               f"Muscle activation N_a, delay {mode} (Fig 7-8, 7-12)")
         plots.forces(tables["kinematics"], ["BIClong", "TRIlong"], out / "muscle_force.png",
                      f"Total force, biceps long head and triceps long head, delay {mode} (Fig 7-9, 7-13)")
-
-
-def elbow_metrics(t, y_deg, r_deg, release: float, band: float = 0.5, settle: float = 1.0) -> dict:
-    """Response metrics of the elbow angle after release.
-
-    * ``peak_deviation_deg``: max |y − r| from release on;
-    * ``overshoots``: extrema of y − r beyond ±``band`` after release — one per
-      half-wave between zero crossings of y − r, the first (the perturbation
-      itself) excluded;
-    * ``settling_time_s``: last time |y − r| > ``settle`` (0 if never);
-    * ``final_error_deg``: mean of y − r over the last 0.2 s.
-    """
-    dev = y_deg - r_deg
-    after = t >= release
-    da = dev[after]
-    ta = t[after]
-    sign = np.sign(da)
-    nz = sign != 0
-    # half-waves: runs of equal sign
-    s = sign[nz]
-    v = da[nz]
-    cuts = np.flatnonzero(np.diff(s) != 0) + 1
-    waves = np.split(np.abs(v), cuts) if len(v) else []
-    overshoots = int(sum(1 for w in waves[1:] if w.max() > band))
-    outside = np.flatnonzero(np.abs(dev) > settle)
-    settling = float(t[outside[-1]]) if len(outside) else 0.0
-    last = t >= t[-1] - 0.2
-    return {
-        "peak_deviation_deg": float(np.max(np.abs(da))) if len(da) else 0.0,
-        "overshoots": overshoots,
-        "settling_time_s": settling,
-        "final_error_deg": float(np.mean(dev[last])),
-        "release_time_s": float(release),
-        "time_of_peak_s": float(ta[np.argmax(np.abs(da))]) if len(da) else 0.0,
-    }
 
 
 SCENARIO = Armanda()

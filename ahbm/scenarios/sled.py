@@ -61,6 +61,10 @@ class Sled:
         self._head0 = self._head_angle(data)
         return self.load
 
+    def analysis_start(self, cfg) -> float:
+        """Where a response is measured from: the start of the pulse."""
+        return cfg.extra["pulse"]["start"]
+
     def _head_angle(self, d) -> float:
         R = d.xmat[self._head]            # row-major 3×3: the head's z axis is column 2
         return math.atan2(R[2], R[8])

@@ -1,0 +1,78 @@
+"""System identification used by the comparison: admittance estimation and
+critical-gain bisection.  Plain functions on arrays and callables; no MuJoCo."""
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from scipy import signal
+
+
+def admittance(force, angle, fs: float, period: float, lines, skip_periods: int = 1):
+    """Frequency response angle/force at the multisine ``lines`` (Hz).
+
+    Cross- and auto-spectra by Welch averaging (``scipy.signal.csd``/``welch``)
+    with one segment per multisine period and a rectangular window — the
+    excitation is periodic in the segment, so there is no leakage — after
+    dropping the first ``skip_periods`` periods (the transient).  H = P_xy / P_xx,
+    with the coherence γ² = |P_xy|² / (P_xx P_yy).
+    """
+    n = int(round(period * fs))
+    x = np.asarray(force, dtype=float)[skip_periods * n:]
+    y = np.asarray(angle, dtype=float)[skip_periods * n:]
+    m = (len(x) // n) * n
+    if m < n:
+        raise ValueError("the record holds less than one multisine period after the transient")
+    x, y = x[:m], y[:m]
+    kw = dict(fs=fs, window="boxcar", nperseg=n, noverlap=0, detrend="constant")
+    f, pxy = signal.csd(x, y, **kw)
+    _, pxx = signal.welch(x, **kw)
+    _, pyy = signal.welch(y, **kw)
+    idx = np.array([int(round(fl * period)) for fl in lines])
+    H = pxy[idx] / pxx[idx]
+    coh = np.abs(pxy[idx]) ** 2 / (pxx[idx] * pyy[idx])
+    return f[idx], H, coh
+
+
+def sustained_oscillation(t, y, window: float) -> float:
+    """Ratio of the peak-to-peak amplitude of y in the last ``window`` s to that in
+    the ``window`` s before: ≥ 1 means the oscillation does not decay."""
+    t = np.asarray(t)
+    y = np.asarray(y)
+    end = t[-1]
+    late = y[t > end - window]
+    early = y[(t > end - 2 * window) & (t <= end - window)]
+    ptp_early = np.ptp(early) if len(early) else 0.0
+    if ptp_early <= 0:
+        return 0.0
+    return float(np.ptp(late) / ptp_early)
+
+
+def critical_value(unstable: Callable[[float], bool], lo: float, hi: float | None = None,
+                   rtol: float = 0.01, grow: float = 2.0, max_grow: int = 12) -> tuple[float, float]:
+    """Bisection for the smallest parameter at which ``unstable`` turns true.
+
+    ``lo`` must be stable; if ``hi`` is not given it is found by multiplying
+    ``lo`` by ``grow`` until unstable.  Returns the bracket (stable, unstable),
+    narrowed until (hi − lo) ≤ rtol·hi, bisecting geometrically.
+    """
+    if unstable(lo):
+        raise ValueError(f"the lower bound {lo} is already unstable")
+    if hi is None:
+        hi = lo
+        for _ in range(max_grow):
+            hi *= grow
+            if unstable(hi):
+                break
+            lo = hi
+        else:
+            raise ValueError(f"still stable at {hi}")
+    elif not unstable(hi):
+        raise ValueError(f"the upper bound {hi} is stable")
+    while hi - lo > rtol * hi:
+        mid = float(np.sqrt(lo * hi))
+        if unstable(mid):
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi
