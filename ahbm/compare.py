@@ -543,8 +543,9 @@ def _checks(names, modes, rows, stab, results) -> list[str]:
             lc = results[(name, "lcm")]
             a, b = lc["wall_time_s"] / lc["steps"], tr["wall_time_s"] / tr["steps"]
             L.append(f"- *The LCM computes faster (30 % elbow, 14 % seated, in LS-DYNA)* — {name}: "
-                     f"{a * 1e6:.1f} vs {b * 1e6:.1f} µs/step ({(1 - a / b) * 100:+.1f} %): here the delay is a "
-                     f"few per cent of a step either way; {_verdict(a < b)}.")
+                     f"{a * 1e6:.1f} µs/step with the LCM filter, {b * 1e6:.1f} with the true delay (the LCM run "
+                     f"{(1 - a / b) * 100:.1f} % faster): {_verdict(a < b)}, but here the delay block is a few "
+                     f"per cent of a step either way, so the difference is near the timing noise.")
     if stab:
         kt = stab["true"]["Kp_critical"]
         for m, s in stab.items():
