@@ -45,6 +45,9 @@ def _add_run_options(p: argparse.ArgumentParser, scenario: str) -> None:
     p.add_argument("--out", metavar="DIR", default=None,
                    help=f"run directory (default: runs/{scenario}-<delay>, runs/{scenario}-passive)")
     p.add_argument("--force", action="store_true", help="replace DIR if it exists")
+    p.add_argument("--checkpoint-every", metavar="S", type=float, default=None, dest="checkpoint_every",
+                   help="write the complete state every S simulated seconds to DIR/checkpoints/ "
+                        "(default: no checkpoints)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -80,6 +83,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="runs/demo", help="output directory")
     p.add_argument("--force", action="store_true", help="replace DIR if it exists")
     p.add_argument("--workers", type=int, default=None, help="parallel processes (default: all cores)")
+    p = sub.add_parser("resume", formatter_class=_FMT,
+                       help="continue a run from its last checkpoint",
+                       description="Continue DIR from its last checkpoint (or the last at or before --from); "
+                                   "the files from the checkpoint on are those of an uninterrupted run.")
+    p.add_argument("dir", metavar="DIR", help="a run directory written with --checkpoint-every")
+    p.add_argument("--from", dest="at", metavar="T", type=float, default=None,
+                   help="resume from the last checkpoint at or before T s (default: the last one)")
     p = sub.add_parser("config", formatter_class=_FMT,
                        help="print a scenario's complete resolved configuration as TOML",
                        description="Print the complete resolved configuration; --config accepts it back.")
@@ -119,11 +129,26 @@ def cmd_scenario(args) -> int:
     cfg = load(name, args.config, _flag_sets(args))
     _warn(cfg)
     out = Path(args.out) if args.out else default_out(name, cfg, args.passive)
-    res = run(scenarios.get(name), cfg, out, force=args.force, passive=args.passive)
+    res = run(scenarios.get(name), cfg, out, force=args.force, passive=args.passive,
+              checkpoint_every=args.checkpoint_every)
+    return _finish(res)
+
+
+def _finish(res) -> int:
+    from .run import print_report
     if res.status != "ok":
         print(f"ahbm: {res.message}; files so far kept in {res.out}", file=sys.stderr)
     print_report(res)
     return res.exit_code
+
+
+def cmd_resume(args) -> int:
+    from .run import resume
+    d = Path(args.dir)
+    if not d.is_dir():
+        print(f"ahbm: error: {d}: no such run directory", file=sys.stderr)
+        return 2
+    return _finish(resume(d, args.at))
 
 
 def cmd_compare(args) -> int:
@@ -146,7 +171,7 @@ def cmd_demo(args) -> int:
 
 
 COMMANDS = {"config": cmd_config, "armanda": cmd_scenario, "sled": cmd_scenario,
-            "compare": cmd_compare, "demo": cmd_demo}
+            "compare": cmd_compare, "demo": cmd_demo, "resume": cmd_resume}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -155,6 +180,10 @@ def main(argv: list[str] | None = None) -> int:
         return COMMANDS[args.command](args)
     except (ConfigError, ModelError, OutputError) as e:
         print(f"ahbm: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:             # full disk, permissions: nothing partial is left behind
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"ahbm: error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
 
 

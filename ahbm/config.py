@@ -252,12 +252,11 @@ def parse_set(item: str) -> tuple[list[str], Any, str]:
     try:
         value = tomlio.loads(f"v = {text}")["v"]
     except tomlio.TOMLDecodeError:
-        # A bare word is a string (--set delay.mode=lcm); anything else is an error.
-        if text.replace("_", "").replace("-", "").isalnum() and not text[0].isdigit():
-            value = text
-        else:
-            raise ConfigError(key, f"cannot parse value {text!r}") from None
+        value = UNPARSED          # fine for a string key (a path, a bare word); see apply_set
     return path, value, text
+
+
+UNPARSED = object()
 
 
 def apply_set(data: dict, item: str) -> dict:
@@ -273,7 +272,9 @@ def apply_set(data: dict, item: str) -> dict:
     if leaf not in node:
         raise _unknown(".".join(path[:-1]), leaf, list(node))
     if isinstance(node[leaf], str) and not isinstance(value, str):
-        value = text          # a string key takes the text as written: delay.mode=true
+        value = text          # a string key takes the text as written: delay.mode=true, model=a/b.xml
+    elif value is UNPARSED:
+        raise ConfigError(".".join(path), f"cannot parse value {text!r}")
     node[leaf] = value
     return data
 

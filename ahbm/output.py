@@ -45,11 +45,11 @@ class Recorder:
     table (``transform(block)`` of that group's columns, e.g. strain from
     length).  Rows are buffered as Python lists and written every
     :data:`CHUNK` rows, one file after another, so the per-step cost is one
-    list append and memory stays bounded by the chunk (plus the kept copy, if
-    ``keep``, for metrics and plots).
+    list append and memory stays bounded by the chunk.
     """
 
-    def __init__(self, directory: Path, segments: dict[str, list[str]], files: dict, keep: bool = True) -> None:
+    def __init__(self, directory: Path, segments: dict[str, list[str]], files: dict,
+                 resume_rows: int | None = None) -> None:
         self.segments = segments
         offsets, pos = {}, 0
         for name, cols in segments.items():
@@ -67,14 +67,18 @@ class Recorder:
                 cols = [c for g in parts for c in segments[g]]
                 idx = np.concatenate([np.arange(*offsets[g]) for g in parts])
                 self._spec.append((fname, cols, idx, None))
+        self.directory = directory
         self._files = {}
         for fname, cols, _, _ in self._spec:
-            f = open(directory / fname, "w", encoding="ascii", newline="\n")
-            f.write(",".join(cols) + "\n")
+            path = directory / fname
+            if resume_rows is None:
+                f = open(path, "w", encoding="ascii", newline="\n")
+                f.write(",".join(cols) + "\n")
+            else:
+                _truncate_rows(path, resume_rows)
+                f = open(path, "a", encoding="ascii", newline="\n")
             self._files[fname] = f
         self._rows: list[list[float]] = []
-        self.keep = keep
-        self._kept: list[np.ndarray] = []
 
     def append(self, row: list[float]) -> None:
         self._rows.append(row)
@@ -98,8 +102,6 @@ class Recorder:
             f = self._files[fname]
             f.write("".join([fmt % tuple(r) for r in sub.tolist()]))
             f.flush()
-        if self.keep:
-            self._kept.append(block)
 
     def close(self) -> None:
         self.flush()
@@ -107,18 +109,24 @@ class Recorder:
             f.close()
 
     def tables(self) -> dict[str, tuple[list[str], np.ndarray]]:
-        """Each file's (columns, values) from the kept rows, keyed by file stem."""
-        parts = self._kept + ([np.array(self._rows, dtype=float)] if self._rows else [])
-        block = np.concatenate(parts) if parts else np.empty((0, self.width))
+        """Each file's (columns, values), read back from the files once they are closed:
+        what metrics and plots see is exactly what was written, and nothing is held
+        in memory while the run steps."""
         out = {}
-        for fname, cols, idx, derived in self._spec:
-            if derived is None:
-                sub = block[:, idx]
-            else:
-                a, b, fn = derived
-                sub = np.column_stack([block[:, 0], fn(block[:, a:b])])
-            out[fname.rsplit(".", 1)[0]] = (cols, sub)
+        for fname, cols, _, _ in self._spec:
+            arr = np.loadtxt(self.directory / fname, delimiter=",", skiprows=1, ndmin=2)
+            out[fname.rsplit(".", 1)[0]] = (cols, arr.reshape(-1, len(cols)))
         return out
+
+
+def _truncate_rows(path: Path, rows: int) -> None:
+    """Keep the header and the first ``rows`` data rows of a CSV file."""
+    with open(path, "r+b") as f:
+        f.readline()
+        for _ in range(rows):
+            if not f.readline():
+                raise OutputError(f"{path}: has fewer than {rows} rows; cannot resume from this checkpoint")
+        f.truncate(f.tell())
 
 
 class RunDir:
@@ -132,8 +140,8 @@ class RunDir:
         self.tmp.mkdir(parents=True)
         self.recorder: Recorder | None = None
 
-    def record(self, segments: dict[str, list[str]], files: dict) -> Recorder:
-        self.recorder = Recorder(self.tmp, segments, files)
+    def record(self, segments: dict[str, list[str]], files: dict, resume_rows: int | None = None) -> Recorder:
+        self.recorder = Recorder(self.tmp, segments, files, resume_rows)
         return self.recorder
 
     def path(self, name: str) -> Path:

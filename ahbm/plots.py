@@ -3,11 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
 
 FLEXOR, EXTENSOR = "#c0392b", "#2471a3"
 DELAY_COLOURS = {"true": "#1b1b1b", "lcm": "#d35400", "none": "#27ae60", "native": "#8e44ad",
@@ -15,10 +11,19 @@ DELAY_COLOURS = {"true": "#1b1b1b", "lcm": "#d35400", "none": "#27ae60", "native
 PNG_META = {"Software": None}     # no version stamp: same data, same bytes
 
 
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, imported on first use (it costs half a
+    second, which a command that only validates its input should not pay)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
 def save(fig, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, metadata=PNG_META)
-    plt.close(fig)
+    pyplot().close(fig)
 
 
 def column(table, name: str) -> np.ndarray:
@@ -35,7 +40,7 @@ def groups(recruitment: dict, controller: str) -> tuple[list[str], list[str]]:
 
 def angle_and_u(ctrl_var, controller: str, path: Path, title: str) -> None:
     t = column(ctrl_var, "time")
-    fig, (a1, a2) = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5))
+    fig, (a1, a2) = pyplot().subplots(2, 1, sharex=True, figsize=(7, 5.5))
     a1.plot(t, np.degrees(column(ctrl_var, f"{controller}.y")), color="k", label="y(t)")
     a1.plot(t, np.degrees(column(ctrl_var, f"{controller}.yd")), color="0.5", ls="--", label="y_d(t)")
     a1.plot(t, np.degrees(column(ctrl_var, f"{controller}.r")), color="0.3", ls=":", label="r(t)")
@@ -53,7 +58,7 @@ def angle_and_u(ctrl_var, controller: str, path: Path, title: str) -> None:
 def flexor_extensor(table, recruitment: dict, controller: str, path: Path, symbol: str, title: str) -> None:
     t = column(table, "time")
     flex, ext = groups(recruitment, controller)
-    fig, axes = plt.subplots(1, 2, sharey=True, figsize=(9, 3.8))
+    fig, axes = pyplot().subplots(1, 2, sharey=True, figsize=(9, 3.8))
     for ax, names, colour, label in ((axes[0], flex, FLEXOR, "flexors"), (axes[1], ext, EXTENSOR, "extensors")):
         for i, m in enumerate(names):
             ax.plot(t, column(table, m), color=colour, alpha=1.0 - 0.25 * (i % 3), lw=1.2, label=m)
@@ -69,7 +74,7 @@ def flexor_extensor(table, recruitment: dict, controller: str, path: Path, symbo
 
 def forces(kinematics, muscles: list[str], path: Path, title: str) -> None:
     t = column(kinematics, "time")
-    fig, ax = plt.subplots(figsize=(7, 3.8))
+    fig, ax = pyplot().subplots(figsize=(7, 3.8))
     for m, colour in zip(muscles, (FLEXOR, EXTENSOR, "k", "0.5")):
         ax.plot(t, column(kinematics, f"{m}.force_N"), color=colour, label=m)
     ax.set_xlabel("time [s]")

@@ -2,12 +2,20 @@
 
 Every scenario (``ahbm.scenarios.*``) supplies the same few hooks — model edits,
 initial state and external load, kinematics columns, metrics, plots — and this
-module does the rest identically for all of them.
+module does the rest identically for all of them: stepping, recording,
+divergence and Ctrl-C handling, checkpoints and restarts (the ``uctrl1``
+subroutine's ``ahbm_dump``, thesis Appendix B 1.3).
 """
 from __future__ import annotations
 
+import contextlib
+import json
+import pickle
 import platform
+import shutil
+import signal
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,12 +24,13 @@ import mujoco
 import numpy as np
 
 from . import __version__
-from .config import Config
+from .config import Config, ConfigError, from_table
 from .controller import MuscleController
 from .coupling import ClosedLoop, build_model
-from .output import RunDir, check_out_dir
+from .output import OutputError, RunDir, check_out_dir
 
 STATUS_EXIT = {"ok": 0, "diverged": 3, "interrupted": 130}
+STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION     # everything, sensor history included
 
 
 class Divergence(RuntimeError):
@@ -48,61 +57,137 @@ def versions() -> dict:
             "python": platform.python_version()}
 
 
-def _check_finite(m, d, n: int) -> None:
-    bad = d.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+def _check_finite(d, n: int) -> None:
     for name in ("qpos", "qvel", "ctrl"):
         arr = getattr(d, name)
         if not np.isfinite(arr).all():
             i = int(np.flatnonzero(~np.isfinite(arr))[0])
             raise Divergence(f"{name}[{i}] = {arr[i]} at t = {d.time:.6g} s (step {n})")
-    if bad:
-        raise Divergence(f"MuJoCo bad-acceleration warning (qacc not finite) at t = {d.time:.6g} s (step {n})")
 
 
-def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = False,
-        progress=None, keep_tables: bool = True, plots: bool = True) -> RunResult:
-    """Simulate ``scenario`` with ``cfg`` and write the run directory ``out``
-    (``plots=False`` skips the figures, for callers that only need the files)."""
-    out = Path(out)
-    check_out_dir(out, force)
-    model = build_model(cfg, edit=lambda spec: scenario.edit_spec(cfg, spec))
-    data = mujoco.MjData(model)
-    muscles = [model.actuator(a).name for a in range(model.nu)]
-    controller = MuscleController(cfg, muscles=muscles, passive=passive)
-    load = scenario.prepare(cfg, model, data)          # initial state + external load
-    mujoco.mj_forward(model, data)
-    loop = ClosedLoop(model, data, controller, cfg, load=load, native=(cfg.delay.mode == "native"))
-    if loop.native:
-        loop.seed_native_history()
+@contextlib.contextmanager
+def _sigint_flag():
+    """Ctrl-C sets a flag the step loop polls, so a run stops between steps, cleanly."""
+    flag = [False]
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
 
-    dt = cfg.simulation.timestep
-    n_steps = int(round(cfg.simulation.duration / dt)) + 1
-    every = cfg.simulation.output_every
-    cnames = controller.controller_names
-    rd = RunDir(out)
+    def handler(signum, frame):
+        flag[0] = True
+    old = signal.signal(signal.SIGINT, handler)
     try:
-        l0 = np.array(data.actuator_length)     # initial length as reference (App. B 1.11.1)
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
+class Session:
+    """Everything a run steps: model, data, controller, closed loop, load, counters."""
+
+    def __init__(self, scenario, cfg: Config, passive: bool = False) -> None:
+        self.scenario, self.cfg, self.passive = scenario, cfg, passive
+        self.model = build_model(cfg, edit=lambda spec: scenario.edit_spec(cfg, spec))
+        self.data = mujoco.MjData(self.model)
+        self.muscles = [self.model.actuator(a).name for a in range(self.model.nu)]
+        self.controller = MuscleController(cfg, muscles=self.muscles, passive=passive)
+        self.load = scenario.prepare(cfg, self.model, self.data)   # initial state + external load
+        mujoco.mj_forward(self.model, self.data)
+        self.loop = ClosedLoop(self.model, self.data, self.controller, cfg, load=self.load,
+                               native=(cfg.delay.mode == "native"))
+        if self.loop.native:
+            self.loop.seed_native_history()
+        self.l0 = np.array(self.data.actuator_length)   # initial length as reference (App. B 1.11.1)
+        self.n = 0                                      # steps taken
+        self.counter = 0                                # controller advances seen by the recorder
+        dt = cfg.simulation.timestep
+        self.n_steps = int(round(cfg.simulation.duration / dt)) + 1
+
+    # ---- the tables ----
+    def layout(self):
+        cfg, sc = self.cfg, self.scenario
+        kin = sc.kinematics_columns(cfg, self.model)
         segments = {
             "time": ["time"],
-            "ctrl_var": [f"{c}.{s}" for c in cnames for s in ("y", "yd", "r", "e", "ie", "dedt", "u")],
-            "mctrl": muscles, "mexc": muscles, "mact": muscles, "mten": muscles,
-            "kin_state": scenario.kinematics_columns(cfg, model)[:scenario.n_state_columns],
-            "kin_after": scenario.kinematics_columns(cfg, model)[scenario.n_state_columns:],
+            "ctrl_var": [f"{c}.{s}" for c in self.controller.controller_names
+                         for s in ("y", "yd", "r", "e", "ie", "dedt", "u")],
+            "mctrl": self.muscles, "mexc": self.muscles, "mact": self.muscles, "mten": self.muscles,
+            "kin_state": kin[:sc.n_state_columns], "kin_after": kin[sc.n_state_columns:],
         }
+        l0 = self.l0
         files = {
             "ctrl_var.csv": ["time", "ctrl_var"], "mctrl.csv": ["time", "mctrl"],
             "mexc.csv": ["time", "mexc"], "mact.csv": ["time", "mact"], "mten.csv": ["time", "mten"],
             "mstr.csv": ("mten", lambda L: (L - l0) / l0),          # strain (l − l0)/l0
             "kinematics.csv": ["time", "kin_state", "kin_after"],
         }
-        rec = rd.record(segments, files)
+        return segments, files
+
+    # ---- checkpoints ----
+    def state(self) -> dict:
+        m, d = self.model, self.data
+        buf = np.empty(mujoco.mj_stateSize(m, STATE_SPEC))
+        mujoco.mj_getState(m, d, buf, STATE_SPEC)
+        return {"ahbm": __version__, "n": self.n, "counter": self.counter, "time": float(d.time),
+                "mujoco_state": buf, "gravity": m.opt.gravity.copy(),
+                "controller": pickle.dumps(self.controller.__dict__),
+                "load": pickle.dumps(self.load.__dict__ if self.load is not None else None),
+                "l0": self.l0, "passive": self.passive}
+
+    def restore(self, st: dict) -> None:
+        if st["ahbm"] != __version__:
+            raise OutputError(f"checkpoint written by ahbm {st['ahbm']}, this is {__version__}")
+        m, d = self.model, self.data
+        mujoco.mj_setState(m, d, st["mujoco_state"], STATE_SPEC)
+        m.opt.gravity[:] = st["gravity"]
+        self.controller.__dict__.update(pickle.loads(st["controller"]))
+        if self.load is not None:
+            self.load.__dict__.update(pickle.loads(st["load"]))
+        self.n, self.counter, self.l0 = st["n"], st["counter"], st["l0"]
+
+
+def _snapshot_path(d: Path, t: float) -> Path:
+    return d / "checkpoints" / f"t{t:012.6f}.pkl"
+
+
+def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = False,
+        progress=None, keep_tables: bool = True, plots: bool = True,
+        checkpoint_every: float | None = None, _resume: tuple | None = None) -> RunResult:
+    """Simulate ``scenario`` with ``cfg`` and write the run directory ``out``.
+
+    ``plots=False`` skips the figures; ``checkpoint_every`` (simulated seconds)
+    writes the complete state to ``out/checkpoints/``.  Status ``diverged`` or
+    ``interrupted`` keeps the files written so far."""
+    out = Path(out)
+    if _resume is None:
+        check_out_dir(out, force)
+    if checkpoint_every is not None and not checkpoint_every > 0:
+        raise ConfigError("--checkpoint-every", f"must be > 0 (got {checkpoint_every})")
+    s = Session(scenario, cfg, passive)
+    model, data, controller, loop = s.model, s.data, s.controller, s.loop
+    every = cfg.simulation.output_every
+    dt = cfg.simulation.timestep
+    ck_steps = max(1, int(round(checkpoint_every / dt))) if checkpoint_every else 0
+    segments, files = s.layout()
+    rd = RunDir(out)
+    try:
+        rows0 = None
+        if _resume is not None:
+            src, state = _resume
+            s.restore(state)
+            shutil.rmtree(rd.tmp)
+            shutil.copytree(src, rd.tmp)
+            for p in rd.tmp.glob("*.json"):
+                p.unlink()
+            shutil.rmtree(rd.tmp / "plots", ignore_errors=True)
+            rows0 = (s.counter + every - 1) // every
+        rec = rd.record(segments, files, resume_rows=rows0)
         pending: list = []
-        counter = [0]
         native = loop.native
 
         def on_advance(d) -> None:
-            k = counter[0]
-            counter[0] += 1
+            k = s.counter
+            s.counter = k + 1
             if k % every:
                 return
             # The undelayed angles: what the sensors read, except under native delay.
@@ -114,22 +199,37 @@ def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = F
         loop.on_advance = on_advance
         status, message = "ok", ""
         t0 = time.perf_counter()
-        n = 0
+        after_row = scenario.after_step_row
+        badqacc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         try:
-            with loop.installed():
-                for n in range(n_steps):
+            with _sigint_flag() as stop, loop.installed():
+                for n in range(s.n, s.n_steps):
+                    t_before = data.time
                     mujoco.mj_step(model, data)
+                    s.n = n + 1
+                    if badqacc.number:
+                        # MuJoCo has already reset the state; report the step that failed.
+                        raise Divergence(f"qacc not finite (MuJoCo's bad-acceleration warning) in the step "
+                                         f"from t = {t_before:.6g} s (step {n})")
                     if pending:
-                        rec.append(pending.pop() + scenario.after_step_row(model, data))
+                        rec.append(pending.pop() + after_row(model, data))
                     if n % 10 == 0:
-                        _check_finite(model, data, n)
+                        _check_finite(data, n)
                         if progress is not None and n % 2000 == 0:
-                            progress(n, n_steps)
-                _check_finite(model, data, n)
+                            progress(n, s.n_steps)
+                    if ck_steps and s.n % ck_steps == 0 and s.n < s.n_steps:
+                        rec.flush()
+                        p = _snapshot_path(rd.tmp, data.time)
+                        p.parent.mkdir(exist_ok=True)
+                        with open(p, "wb") as f:
+                            pickle.dump(s.state(), f)
+                    if stop[0]:
+                        raise KeyboardInterrupt
+                _check_finite(data, s.n)
         except Divergence as e:
             status, message = "diverged", f"simulation diverged: {e}"
         except KeyboardInterrupt:
-            status, message = "interrupted", f"interrupted at t = {data.time:.6g} s (step {n})"
+            status, message = "interrupted", f"interrupted at t = {data.time:.6g} s (step {s.n})"
         wall = time.perf_counter() - t0
         rd.close_tables()
         arrays = rec.tables()
@@ -140,14 +240,16 @@ def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = F
             "message": message,
             "config": cfg.to_dict(),
             "passive": passive,
-            "delay_used_s": dict(zip(cnames, controller.delay_used)),
+            "delay_used_s": dict(zip(controller.controller_names, controller.delay_used)),
             "warnings": list(cfg.warnings),
             "metrics": metrics,
-            "steps": loop.steps,
+            "steps": s.n,
             "wall_time_s": round(wall, 3),
-            "us_per_step": round(wall / max(loop.steps, 1) * 1e6, 3),
+            "us_per_step": round(wall / max(s.n - (state["n"] if _resume else 0), 1) * 1e6, 3),
             "versions": versions(),
         }
+        if _resume is not None:
+            summary["resumed_from_s"] = state["time"]
         rd.write_json("summary.json", summary)
         if plots and status != "interrupted":
             scenario.plots(cfg, arrays, controller, rd.path("plots/x").parent)
@@ -155,8 +257,32 @@ def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = F
     except BaseException:
         rd.abandon()
         raise
-    return RunResult(final, status, message, metrics, loop.steps, wall,
-                     arrays if keep_tables else {})
+    return RunResult(final, status, message, metrics, s.n, wall, arrays if keep_tables else {})
+
+
+def resume(run_dir: Path, at: float | None = None, plots: bool = True) -> RunResult:
+    """Continue ``run_dir`` from its last checkpoint (or the last at or before ``at`` s)."""
+    from . import scenarios
+    run_dir = Path(run_dir)
+    ck = sorted((run_dir / "checkpoints").glob("t*.pkl"))
+    if not ck:
+        raise OutputError(f"{run_dir}: no checkpoints (run with --checkpoint-every S)")
+    if at is not None:
+        ck = [p for p in ck if float(p.stem[1:]) <= at + 1e-9]
+        if not ck:
+            raise OutputError(f"{run_dir}: no checkpoint at or before t = {at} s")
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, json.JSONDecodeError) as e:
+        raise OutputError(f"{run_dir}/summary.json: cannot read ({e})") from None
+    with open(ck[-1], "rb") as f:
+        state = pickle.load(f)
+    from .scenarios import extra_schemas
+    cfg = from_table(summary["config"], extra_schemas(summary["scenario"]))
+    sc = scenarios.get(summary["scenario"])
+    every = float(ck[1].stem[1:]) - float(ck[0].stem[1:]) if len(ck) > 1 else None
+    return run(sc, cfg, run_dir, passive=state["passive"], plots=plots,
+               checkpoint_every=every, _resume=(run_dir, state))
 
 
 def default_out(scenario_name: str, cfg: Config, passive: bool) -> Path:
@@ -175,4 +301,3 @@ def print_report(res: RunResult, stream=sys.stdout) -> None:
         print(head, file=stream)
     print(f"{res.steps} steps in {res.wall_time_s:.2f} s wall "
           f"({res.wall_time_s / max(res.steps, 1) * 1e6:.1f} us/step)", file=stream)
-

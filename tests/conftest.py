@@ -1,4 +1,10 @@
 import pytest
+from hypothesis import settings
+
+# Property tests: fixed examples (the same run in CI as here), no wall-clock deadline
+# (first calls import scipy and compile models).
+settings.register_profile("ahbm", deadline=None, derandomize=True, max_examples=60)
+settings.load_profile("ahbm")
 
 from ahbm import scenarios
 from ahbm.config import load

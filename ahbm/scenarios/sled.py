@@ -113,7 +113,7 @@ class Sled:
         mode = cfg.delay.mode
         kin = tables["kinematics"]
         t = plots.column(kin, "time")
-        fig, ax = plots.plt.subplots(figsize=(7, 3.8))
+        fig, ax = plots.pyplot().subplots(figsize=(7, 3.8))
         ax.plot(t, plots.column(kin, "head_x_rel_T1_mm"), color="k", label="x")
         ax.plot(t, plots.column(kin, "head_z_rel_T1_mm"), color="0.5", ls="--", label="z")
         ax.axvspan(self.pulse.start, self.pulse.end, color="0.92")
@@ -123,7 +123,7 @@ class Sled:
         ax.legend(fontsize=8)
         fig.tight_layout()
         plots.save(fig, out / "head_displacement.png")
-        fig, ax = plots.plt.subplots(figsize=(7, 3.8))
+        fig, ax = plots.pyplot().subplots(figsize=(7, 3.8))
         ax.plot(t, plots.column(kin, "head_rot_deg"), color="k")
         ax.axvspan(self.pulse.start, self.pulse.end, color="0.92")
         ax.set_xlabel("time [s]")
