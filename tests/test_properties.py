@@ -34,11 +34,13 @@ def test_lcm_filter_stays_within_the_input_range_history(xs, T):
 
 @given(signals, st.integers(1, 4), st.floats(1e-3, 0.05))
 def test_pade_filters_stay_bounded_for_bounded_input(xs, order, T):
+    # An all-pass filter may overshoot its input; its BIBO gain is the l1 norm of its
+    # impulse response, about 2.98, 3.75, 4.29, 4.71 for orders 1–4 — below 2N + 1.
     d = PadeDelay(order, T, DT)
     bound = max(abs(x) for x in xs)
     for x in xs:
         y = d.update(x)
-        assert math.isfinite(y) and abs(y) <= 2 * order * bound + 1e-9
+        assert math.isfinite(y) and abs(y) <= (2 * order + 1) * bound + 1e-9
 
 
 @given(st.lists(st.floats(-1e3, 1e3, allow_nan=False), min_size=1, max_size=300),
