@@ -5,3 +5,7 @@ The blocks of the thesis's Fig 4-1 (Andersson 2013), one module each:
 :mod:`ahbm.activation`, :mod:`ahbm.muscle`; :mod:`ahbm.controller` chains them.
 """
 __version__ = "0.1.0"
+
+from . import gl as _gl
+
+_gl.choose()        # before anything imports mujoco: offscreen rendering on headless machines

@@ -48,6 +48,13 @@ def _add_run_options(p: argparse.ArgumentParser, scenario: str) -> None:
     p.add_argument("--checkpoint-every", metavar="S", type=float, default=None, dest="checkpoint_every",
                    help="write the complete state every S simulated seconds to DIR/checkpoints/ "
                         "(default: no checkpoints)")
+    _add_video_options(p)
+
+
+def _add_video_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--video", action="store_true", help="also render DIR/video.mp4 (H.264, offscreen)")
+    p.add_argument("--slowmo", type=float, default=1.0,
+                   help="slow-motion factor of the video: 30 fps × slowmo frames per simulated second")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -76,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--force", action="store_true", help="replace DIR if it exists")
     p.add_argument("--workers", type=int, default=None, help="parallel processes (default: all cores)")
     _add_config_options(p)
+    _add_video_options(p)
     p = sub.add_parser("demo", formatter_class=_FMT,
                        help="the newcomer's tour: both scenarios, the comparison, all figures, index.md",
                        description="Run both scenarios and the delay comparison with the thesis's parameters "
@@ -90,6 +98,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", metavar="DIR", help="a run directory written with --checkpoint-every")
     p.add_argument("--from", dest="at", metavar="T", type=float, default=None,
                    help="resume from the last checkpoint at or before T s (default: the last one)")
+    p = sub.add_parser("render", formatter_class=_FMT, help="render a run directory to DIR/video.mp4",
+                       description="Replay a run from its summary.json offscreen and write DIR/video.mp4.")
+    p.add_argument("dir", metavar="DIR", help="a run directory")
+    p.add_argument("--slowmo", type=float, default=1.0, help="slow-motion factor")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of the video")
+    p.add_argument("--width", type=int, default=640, help="frame width [px]")
+    p.add_argument("--height", type=int, default=480, help="frame height [px]")
+    p.add_argument("--shadows", action="store_true", help="render shadows (slower)")
+    p = sub.add_parser("view", formatter_class=_FMT, help="MuJoCo's viewer with the controller running",
+                       description="Open mujoco.viewer (passive mode) with the closed loop running in real "
+                                   "time; press P to apply the perturbation again.")
+    p.add_argument("scenario", choices=["armanda", "sled"])
+    p.add_argument("--delay", choices=DELAY_MODES, default=None, help="neural delay model")
+    p.add_argument("--activation", choices=ACTIVATION_FLAVOURS, default=None, help="activation flavour")
+    p.add_argument("--muscle-law", choices=MUSCLE_LAWS, default=None, dest="muscle_law", help="Hill law")
+    p.add_argument("--passive", action="store_true", help="controller off")
+    _add_config_options(p)
+    p = sub.add_parser("report", formatter_class=_FMT, help="write a self-contained report.html",
+                       description="Write DIR/report.html for a run or a comparison directory: "
+                                   "configuration, metrics, every plot and the video, all embedded.")
+    p.add_argument("dir", metavar="DIR", help="a run or comparison directory")
     p = sub.add_parser("config", formatter_class=_FMT,
                        help="print a scenario's complete resolved configuration as TOML",
                        description="Print the complete resolved configuration; --config accepts it back.")
@@ -131,7 +160,11 @@ def cmd_scenario(args) -> int:
     out = Path(args.out) if args.out else default_out(name, cfg, args.passive)
     res = run(scenarios.get(name), cfg, out, force=args.force, passive=args.passive,
               checkpoint_every=args.checkpoint_every)
-    return _finish(res)
+    code = _finish(res)
+    if args.video:
+        from .video import render_run
+        print(f"video in {render_run(res.out, slowmo=args.slowmo)}")
+    return code
 
 
 def _finish(res) -> int:
@@ -160,6 +193,12 @@ def cmd_compare(args) -> int:
     print(f"comparing delay models on {', '.join(names)} …", flush=True)
     out = compare(names, Path(args.out), args.config, args.sets, args.force, workers=args.workers,
                   progress=lambda m: print(m, flush=True))
+    if args.video:
+        from .video import render_side_by_side
+        for name in names:
+            d = out / name
+            modes = [m for m in ("true", "lcm", "none") if (d / m / "summary.json").exists()]
+            print(f"video in {render_side_by_side([d / m for m in modes], d / 'video.mp4', slowmo=args.slowmo)}")
     print(f"results in {out}; read {out / 'compare.md'}")
     return 0
 
@@ -170,7 +209,29 @@ def cmd_demo(args) -> int:
     return 0
 
 
-COMMANDS = {"config": cmd_config, "armanda": cmd_scenario, "sled": cmd_scenario,
+def cmd_render(args) -> int:
+    from .video import render_run
+    path = render_run(Path(args.dir), fps=args.fps, slowmo=args.slowmo, width=args.width,
+                      height=args.height, shadows=args.shadows)
+    print(f"video in {path}")
+    return 0
+
+
+def cmd_view(args) -> int:
+    from . import scenarios
+    from .viewer import view
+    cfg = load(args.scenario, args.config, _flag_sets(args))
+    _warn(cfg)
+    return view(scenarios.get(args.scenario), cfg, passive=args.passive)
+
+
+def cmd_report(args) -> int:
+    from .report import build
+    print(f"report in {build(Path(args.dir))}")
+    return 0
+
+
+COMMANDS = {"config": cmd_config, "render": cmd_render, "view": cmd_view, "report": cmd_report, "armanda": cmd_scenario, "sled": cmd_scenario,
             "compare": cmd_compare, "demo": cmd_demo, "resume": cmd_resume}
 
 

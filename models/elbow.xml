@@ -28,7 +28,7 @@
   <worldbody>
     <light pos="0.3 0 1.5" dir="0 0 -1"/>
     <camera name="top" pos="0.25 0.15 1.2" xyaxes="1 0 0 0 1 0"/>
-    <geom name="floor" type="plane" pos="0 0 -0.9" size="1 1 0.01" rgba="0.9 0.9 0.9 1"/>
+    <geom name="floor" type="plane" pos="0 0 -0.9" size="3 3 0.01" rgba="0.9 0.9 0.9 1"/>
 
     <!-- Humerus (fixed, as the shoulder): de Leva (1996) upper-arm length 0.2817 m -->
     <geom name="humerus" type="capsule" fromto="0 0 0 0.2817 0 0" size="0.022"/>

@@ -1,0 +1,148 @@
+"""``ahbm report DIR``: one self-contained ``report.html`` for a run or a comparison.
+
+Figures and the video are embedded as data URIs, so the page needs no network
+and no other file; the configuration, the metrics and (for a comparison)
+``compare.md`` are rendered as HTML.
+"""
+from __future__ import annotations
+
+import base64
+import html
+import json
+import os
+import re
+from pathlib import Path
+
+from . import tomlio
+from .output import OutputError
+
+CSS = """
+body { font-family: system-ui, sans-serif; margin: 2em auto; max-width: 1100px; color: #222; }
+h1 { font-size: 1.6em; } h2 { border-bottom: 1px solid #ccc; padding-bottom: .2em; margin-top: 1.6em; }
+table { border-collapse: collapse; font-size: .85em; margin: .6em 0; }
+td, th { border: 1px solid #ccc; padding: .2em .5em; text-align: right; }
+th { background: #f3f3f3; } td:first-child, th:first-child { text-align: left; }
+figure { display: inline-block; margin: .5em; vertical-align: top; }
+figure img { max-width: 520px; border: 1px solid #ddd; }
+figcaption { font-size: .8em; color: #555; max-width: 520px; }
+pre { background: #f7f7f7; padding: .8em; font-size: .8em; overflow-x: auto; }
+video { max-width: 100%; }
+"""
+
+
+def _data_uri(path: Path, mime: str) -> str:
+    return f"data:{mime};base64," + base64.b64encode(path.read_bytes()).decode("ascii")
+
+
+def _inline(text: str) -> str:
+    t = html.escape(text)
+    t = re.sub(r"`([^`]+)`", r"<code>\1</code>", t)
+    t = re.sub(r"\*\*([^*]+)\*\*", r"<b>\1</b>", t)
+    t = re.sub(r"\*([^*]+)\*", r"<i>\1</i>", t)
+    t = re.sub(r"\[([^\]]+)\]\(([^)]+)\)", r"\1", t)
+    return t.replace("\\|", "|")
+
+
+def markdown_to_html(md: str) -> str:
+    """The Markdown ahbm writes: headings, pipe tables, bullet lists, paragraphs."""
+    out, para, table, items = [], [], [], []
+
+    def flush():
+        if para:
+            out.append("<p>" + _inline(" ".join(para)) + "</p>")
+            para.clear()
+        if items:
+            out.append("<ul>" + "".join(f"<li>{_inline(i)}</li>" for i in items) + "</ul>")
+            items.clear()
+        if table:
+            rows = [r for r in table if not re.fullmatch(r"\|?[\s|:-]+\|?", r)]
+            cells = [[c.strip() for c in re.split(r"(?<!\\)\|", r.strip().strip("|"))] for r in rows]
+            h = "<tr>" + "".join(f"<th>{_inline(c)}</th>" for c in cells[0]) + "</tr>"
+            b = "".join("<tr>" + "".join(f"<td>{_inline(c)}</td>" for c in r) + "</tr>" for r in cells[1:])
+            out.append(f"<table>{h}{b}</table>")
+            table.clear()
+
+    for line in md.splitlines():
+        if line.startswith("#"):
+            flush()
+            level = len(line) - len(line.lstrip("#"))
+            out.append(f"<h{level}>{_inline(line[level:].strip())}</h{level}>")
+        elif line.startswith("|"):
+            if para or items:
+                flush()
+            table.append(line)
+        elif line.startswith("- "):
+            if para or table:
+                flush()
+            items.append(line[2:])
+        elif not line.strip():
+            flush()
+        else:
+            if table:
+                flush()
+            para.append(line.strip())
+    flush()
+    return "\n".join(out)
+
+
+def _figures(paths: list[Path], root: Path) -> str:
+    figs = []
+    for p in paths:
+        cap = html.escape(p.relative_to(root).as_posix())
+        figs.append(f'<figure><img alt="{cap}" src="{_data_uri(p, "image/png")}"><figcaption>{cap}</figcaption></figure>')
+    return "\n".join(figs)
+
+
+def _metrics_table(metrics: dict) -> str:
+    rows = []
+    for k, v in metrics.items():
+        if isinstance(v, dict):
+            for kk, vv in v.items():
+                rows.append((f"{k}.{kk}", vv))
+        else:
+            rows.append((k, v))
+    body = "".join(f"<tr><td>{html.escape(k)}</td><td>{v:.6g}</td></tr>" if isinstance(v, float)
+                   else f"<tr><td>{html.escape(k)}</td><td>{html.escape(str(v))}</td></tr>" for k, v in rows)
+    return f"<table><tr><th>metric</th><th>value</th></tr>{body}</table>"
+
+
+def _video(root: Path) -> str:
+    vids = sorted(root.rglob("video.mp4"))
+    return "\n".join(f'<h3>{html.escape(v.relative_to(root).as_posix())}</h3>'
+                     f'<video controls src="{_data_uri(v, "video/mp4")}"></video>' for v in vids)
+
+
+def build(root: Path) -> Path:
+    root = Path(root)
+    if (root / "compare.md").exists():
+        title = f"ahbm comparison — {root.name}"
+        body = [markdown_to_html((root / "compare.md").read_text(encoding="utf-8"))]
+        pngs = sorted(root.rglob("*.png"))
+        body += ["<h2>Figures</h2>", _figures(pngs, root)]
+    elif (root / "summary.json").exists():
+        try:
+            s = json.loads((root / "summary.json").read_text())
+        except json.JSONDecodeError as e:
+            raise OutputError(f"{root}/summary.json: malformed ({e})") from None
+        title = f"ahbm {s['scenario']} — {root.name} ({s['status']})"
+        body = [f"<p>Status <b>{html.escape(s['status'])}</b> {html.escape(s.get('message', ''))}; "
+                f"{s['steps']} steps, {s['wall_time_s']} s wall; delay "
+                f"<code>{html.escape(s['config']['delay']['mode'])}</code>, activation "
+                f"<code>{html.escape(s['config']['activation']['flavour'])}</code>"
+                + (", controller off (passive)" if s.get("passive") else "") + ".</p>",
+                "<h2>Metrics</h2>", _metrics_table(s["metrics"]),
+                "<h2>Figures</h2>", _figures(sorted((root / "plots").glob("*.png")), root),
+                "<h2>Configuration</h2>", f"<pre>{html.escape(tomlio.dumps(s['config']))}</pre>",
+                "<h2>Versions</h2>", f"<pre>{html.escape(json.dumps(s['versions'], indent=1))}</pre>"]
+    else:
+        raise OutputError(f"{root}: neither a run directory (summary.json) nor a comparison (compare.md)")
+    vid = _video(root)
+    if vid:
+        body += ["<h2>Video</h2>", vid]
+    doc = (f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{html.escape(title)}</title>"
+           f"<style>{CSS}</style></head><body><h1>{html.escape(title)}</h1>\n" + "\n".join(body) + "</body></html>\n")
+    out = root / "report.html"
+    tmp = root / f".report.html.partial-{os.getpid()}"
+    tmp.write_text(doc, encoding="utf-8")
+    os.replace(tmp, out)
+    return out
