@@ -98,6 +98,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("dir", metavar="DIR", help="a run directory written with --checkpoint-every")
     p.add_argument("--from", dest="at", metavar="T", type=float, default=None,
                    help="resume from the last checkpoint at or before T s (default: the last one)")
+    p = sub.add_parser("sweep", formatter_class=_FMT, help="run many variants of a scenario (local cores or Dask)",
+                       description="Run every variant of SPEC.toml (a grid or zip of overrides) and write "
+                                   "results.csv, one row per variant with its overrides and metrics.")
+    p.add_argument("spec", metavar="SPEC.toml", help="the sweep specification")
+    p.add_argument("--out", metavar="DIR", default=None, help="output directory (default: runs/sweep-<SPEC name>)")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="run on an existing Dask distributed cluster, e.g. tcp://host:8786 (default: local)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted sweep in DIR")
+    p = sub.add_parser("bench", formatter_class=_FMT, help="per-step cost against MuJoCo's own mj_step",
+                       description="Measure raw mj_step, open-loop rollout, the closed loop for every delay "
+                                   "mode and flavour, the sweep path, and memory against run length.")
+    p.add_argument("--json", metavar="FILE", default=None, help="also write the figures as JSON")
+    p.add_argument("--quick", action="store_true", help="short measurements (for tests), not the real figures")
     p = sub.add_parser("render", formatter_class=_FMT, help="render a run directory to DIR/video.mp4",
                        description="Replay a run from its summary.json offscreen and write DIR/video.mp4.")
     p.add_argument("dir", metavar="DIR", help="a run directory")
@@ -209,6 +223,20 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_sweep(args) -> int:
+    from .sweep import sweep
+    out = Path(args.out) if args.out else Path("runs") / f"sweep-{Path(args.spec).stem}"
+    path = sweep(Path(args.spec), out, workers=args.workers, scheduler=args.scheduler, resume=args.resume)
+    print(f"results in {path}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import bench
+    bench(json_path=Path(args.json) if args.json else None, quick=args.quick)
+    return 0
+
+
 def cmd_render(args) -> int:
     from .video import render_run
     path = render_run(Path(args.dir), fps=args.fps, slowmo=args.slowmo, width=args.width,
@@ -231,7 +259,7 @@ def cmd_report(args) -> int:
     return 0
 
 
-COMMANDS = {"config": cmd_config, "render": cmd_render, "view": cmd_view, "report": cmd_report, "armanda": cmd_scenario, "sled": cmd_scenario,
+COMMANDS = {"config": cmd_config, "render": cmd_render, "sweep": cmd_sweep, "bench": cmd_bench, "view": cmd_view, "report": cmd_report, "armanda": cmd_scenario, "sled": cmd_scenario,
             "compare": cmd_compare, "demo": cmd_demo, "resume": cmd_resume}
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from .. import plots
 from ..config import _f, _nonnegative, _one_of, _positive
 from ..coupling import HandleLoad
+from ..identification import sustained_oscillation
 from ..metrics import response_metrics
 from ..perturbation import ConstrainedRotation, ForcePulse, Multisine
 
@@ -96,7 +97,10 @@ class Armanda:
         t = plots.column(kin, "time")
         y = plots.column(kin, "elbow_deg")
         r = cfg.controllers["elbow"].r * DEG
-        return response_metrics(t, y, r, self.perturbation.release_time)
+        out = response_metrics(t, y, r, self.perturbation.release_time)
+        # > ~1: the elbow keeps oscillating (peak-to-peak of the last 0.5 s over the 0.5 s before).
+        out["late_oscillation_ratio"] = sustained_oscillation(t, y, 0.5) if t[-1] - t[0] >= 1.0 else 0.0
+        return out
 
     def plots(self, cfg, tables, controller, out) -> None:
         mode = cfg.delay.mode

@@ -1,0 +1,122 @@
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from ahbm import scenarios
+from ahbm.config import load
+from ahbm.run import run
+from ahbm.sweep import sweep
+
+SPEC = """scenario = "armanda"
+combine = "grid"
+[base]
+"simulation.duration" = 0.3
+"simulation.output_every" = 10
+[vary]
+"controller.elbow.Kp" = [0.2, 0.5]
+"delay.mode" = ["true", "lcm", "native"]
+"""
+
+
+def rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+@pytest.fixture(scope="module")
+def local_sweep(tmp_path_factory):
+    d = tmp_path_factory.mktemp("sweep")
+    (d / "spec.toml").write_text(SPEC)
+    sweep(d / "spec.toml", d / "local", workers=2, progress=False)
+    return d
+
+
+def test_sweep_rows_equal_single_runs_bit_for_bit(local_sweep, tmp_path):
+    rs = rows(local_sweep / "local" / "results.csv")
+    assert [r["variant"] for r in rs] == [str(i) for i in range(6)]
+    for r in (rs[0], rs[5]):
+        cfg = load("armanda", sets=["simulation.duration=0.3", "simulation.output_every=10",
+                                    f"controller.elbow.Kp={r['controller.elbow.Kp']}", f"delay.mode={r['delay.mode']}"])
+        single = run(scenarios.get("armanda"), cfg, tmp_path / r["variant"], plots=False)
+        for k, v in single.metrics.items():
+            assert r[k] == repr(v) if isinstance(v, float) else r[k] == str(v), k
+
+
+def test_failing_variant_is_recorded_and_the_rest_go_on(tmp_path):
+    (tmp_path / "s.toml").write_text(SPEC.replace('[0.2, 0.5]', '[0.2, "big"]'))
+    sweep(tmp_path / "s.toml", tmp_path / "out", workers=2, progress=False)
+    rs = rows(tmp_path / "out" / "results.csv")
+    assert len(rs) == 6
+    bad = [r for r in rs if r["status"] == "failed"]
+    assert len(bad) == 3 and all("controller.elbow.Kp" in r["error"] for r in bad)
+    assert all(r["status"] == "ok" for r in rs if r not in bad)
+
+
+def test_resume_after_killing_a_sweep(tmp_path, local_sweep):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC.replace('"simulation.duration" = 0.3', '"simulation.duration" = 0.3').replace(
+        "[0.2, 0.5]", "[0.2, 0.5, 0.3, 0.4]"))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ahbm.cli", "sweep", str(spec), "--out", str(out),
+                             "--workers", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    partial = out / ".results.partial.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not partial.exists() or partial.read_text().count("\n") < 3):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert not (out / "results.csv").exists()
+    p = subprocess.run([sys.executable, "-m", "ahbm.cli", "sweep", str(spec), "--out", str(out), "--resume"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    rs = rows(out / "results.csv")
+    assert [int(r["variant"]) for r in rs] == list(range(12))          # no duplicate, none missing
+    assert all(r["status"] == "ok" for r in rs)
+    # The variants also in the module sweep agree with it exactly.
+    ref = {(r["controller.elbow.Kp"], r["delay.mode"]): r for r in rows(local_sweep / "local" / "results.csv")}
+    for r in rs:
+        key = (r["controller.elbow.Kp"], r["delay.mode"])
+        if key in ref:
+            assert {k: v for k, v in r.items() if k != "variant"} == {k: v for k, v in ref[key].items() if k != "variant"}
+
+
+def test_dask_local_cluster_gives_the_same_results(local_sweep):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        sweep(local_sweep / "spec.toml", local_sweep / "dask", scheduler=cluster.scheduler_address, progress=False)
+    assert (local_sweep / "dask" / "results.csv").read_bytes() == (local_sweep / "local" / "results.csv").read_bytes()
+
+
+def test_bad_sweep_specs(tmp_path):
+    cases = {"noscen.toml": ('scenario = "elbow"\n[vary]\n"a" = [1]\n', "scenario"),
+             "novary.toml": ('scenario = "armanda"\n', "vary"),
+             "zip.toml": ('scenario = "armanda"\ncombine = "zip"\n[vary]\n"a" = [1, 2]\n"b" = [1]\n', "equal length"),
+             "key.toml": ('scenario = "armanda"\nvaryy = 1\n[vary]\n"a" = [1]\n', "did you mean 'vary'")}
+    for name, (text, needle) in cases.items():
+        (tmp_path / name).write_text(text)
+        p = subprocess.run([sys.executable, "-m", "ahbm.cli", "sweep", str(tmp_path / name), "--out",
+                            str(tmp_path / "o")], capture_output=True, text=True)
+        assert p.returncode == 2 and needle in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_bench_json_schema(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "ahbm.cli", "bench", "--quick", "--json", str(tmp_path / "b.json")],
+                       capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr
+    doc = json.loads((tmp_path / "b.json").read_text())
+    for model in ("elbow", "seated_trunk"):
+        e = doc["models"][model]
+        assert e["raw_us"] > 0
+        for delay in ("true", "lcm", "none", "native"):
+            assert e["closed_loop"][delay]["us"] > 0 and e["closed_loop"][delay]["ratio"] > 0
+        for batch in ("1", "16", "256"):
+            assert e["sweep"][batch]["us_per_sim_step"] > 0 and e["sweep"][batch]["ratio"] > 0
+    assert "raw mj_step" in p.stdout
