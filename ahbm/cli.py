@@ -22,7 +22,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"ahbm: error: {message}\n")
 
 
-_FMT = argparse.ArgumentDefaultsHelpFormatter
+class _FMT(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in its help, unless the help already says it in words."""
+
+    def _get_help_string(self, action):
+        if "(default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
 
 
 def _add_config_options(p: argparse.ArgumentParser) -> None:
@@ -49,6 +55,12 @@ def _add_run_options(p: argparse.ArgumentParser, scenario: str) -> None:
                    help="write the complete state every S simulated seconds to DIR/checkpoints/ "
                         "(default: no checkpoints)")
     _add_video_options(p)
+
+
+def _add_batch_options(p: argparse.ArgumentParser, out: str) -> None:
+    p.add_argument("--out", metavar="DIR", default=out, help="output directory")
+    p.add_argument("--force", action="store_true", help="replace DIR if it exists")
+    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: all cores)")
 
 
 def _add_video_options(p: argparse.ArgumentParser) -> None:
@@ -79,18 +91,14 @@ def build_parser() -> argparse.ArgumentParser:
                                    "elbow admittance and critical gain; writes compare.md.")
     p.add_argument("--scenario", choices=["armanda", "sled", "all"], default="all",
                    help="which scenario(s) to compare")
-    p.add_argument("--out", metavar="DIR", default="runs/compare", help="output directory")
-    p.add_argument("--force", action="store_true", help="replace DIR if it exists")
-    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: all cores)")
+    _add_batch_options(p, "runs/compare")
     _add_config_options(p)
     _add_video_options(p)
     p = sub.add_parser("demo", formatter_class=_FMT,
                        help="the newcomer's tour: both scenarios, the comparison, all figures, index.md",
                        description="Run both scenarios and the delay comparison with the thesis's parameters "
                                    "and write every figure plus index.md linking them.")
-    p.add_argument("--out", metavar="DIR", default="runs/demo", help="output directory")
-    p.add_argument("--force", action="store_true", help="replace DIR if it exists")
-    p.add_argument("--workers", type=int, default=None, help="parallel processes (default: all cores)")
+    _add_batch_options(p, "runs/demo")
     p = sub.add_parser("resume", formatter_class=_FMT,
                        help="continue a run from its last checkpoint",
                        description="Continue DIR from its last checkpoint (or the last at or before --from); "

@@ -165,12 +165,15 @@ class HandleLoad:
         self.bid = model.body(body).id
         self.s0, self.s1 = (model.site(s).id for s in segment)
         self.dt = model.opt.timestep
+        self.end = perturbation.end_time
         self.F = 0.0
 
     def apply(self, m, d) -> None:
         # Time on the step grid: d.time accumulates Δt and drifts by ulps, which
         # would move a switch at 0.3 s by a whole step.
         t = round(d.time / self.dt) * self.dt
+        if t >= self.end and self.F == 0.0:
+            return                        # the perturbation is over: nothing to apply
         F = self.perturbation.force(t, float(d.qpos[self.qadr]), float(d.qvel[self.vadr]))
         frc = d.xfrc_applied[self.bid]
         if F == 0.0:

@@ -16,6 +16,7 @@ import numpy as np
 
 CSV_FMT = "%.12g"         # ≥ 10 significant digits (issue: CSV precision)
 CHUNK = 2000              # rows buffered per table before they are written
+MAX_READ_ROWS = 100_000   # rows read back for metrics and plots; longer tables are strided
 
 
 class OutputError(ValueError):
@@ -79,6 +80,7 @@ class Recorder:
                 f = open(path, "a", encoding="ascii", newline="\n")
             self._files[fname] = f
         self._rows: list[list[float]] = []
+        self.rows_written = resume_rows or 0
 
     def append(self, row: list[float]) -> None:
         self._rows.append(row)
@@ -91,6 +93,7 @@ class Recorder:
         block = np.array(self._rows, dtype=float)
         if block.ndim != 2 or block.shape[1] != self.width:
             raise ValueError(f"recorded rows have {block.shape[-1]} values, expected {self.width}")
+        self.rows_written += len(self._rows)
         self._rows = []
         for fname, cols, idx, derived in self._spec:
             if derived is None:
@@ -108,13 +111,21 @@ class Recorder:
         for f in self._files.values():
             f.close()
 
-    def tables(self) -> dict[str, tuple[list[str], np.ndarray]]:
+    def tables(self, max_rows: int = MAX_READ_ROWS) -> dict[str, tuple[list[str], np.ndarray]]:
         """Each file's (columns, values), read back from the files once they are closed:
         what metrics and plots see is exactly what was written, and nothing is held
-        in memory while the run steps."""
+        in memory while the run steps.  A table longer than ``max_rows`` (a run
+        longer than 10 s at Δt = 0.1 ms) is read every k-th row, k the smallest
+        stride that fits, so memory stays bounded whatever the run's length."""
+        n = self.rows_written
+        stride = max(1, -(-n // max_rows))
         out = {}
         for fname, cols, _, _ in self._spec:
-            arr = np.loadtxt(self.directory / fname, delimiter=",", skiprows=1, ndmin=2)
+            with open(self.directory / fname, encoding="ascii") as f:
+                f.readline()
+                # every stride-th row, and always the last one (final values, Δv)
+                lines = (line for i, line in enumerate(f) if i % stride == 0 or i == n - 1) if stride > 1 else f
+                arr = np.loadtxt(lines, delimiter=",", ndmin=2)
             out[fname.rsplit(".", 1)[0]] = (cols, arr.reshape(-1, len(cols)))
         return out
 

@@ -45,6 +45,11 @@ class ConstrainedRotation:
     def release_time(self) -> float:
         return self.hold_until
 
+    @property
+    def end_time(self) -> float:
+        """After this the manipulator applies no force."""
+        return self.hold_until
+
     def reference(self, t: float) -> tuple[float, float]:
         off, vel, _ = half_cosine(t, self.amplitude, self.ramp)
         return self.r + off, vel
@@ -67,6 +72,10 @@ class ForcePulse:
     @property
     def release_time(self) -> float:
         return 0.0
+
+    @property
+    def end_time(self) -> float:
+        return self.start + self.duration
 
     def force(self, t: float, q: float, qdot: float) -> float:
         return self.force_N if self.start <= t < self.start + self.duration else 0.0
@@ -119,6 +128,8 @@ class Multisine:
     @property
     def release_time(self) -> float:
         return 0.0
+
+    end_time = math.inf
 
     def __post_init__(self) -> None:
         import numpy as np

@@ -11,16 +11,27 @@ from ahbm.config import load
 from ahbm.run import run
 
 
-@pytest.fixture(scope="session")
-def armanda_runs(tmp_path_factory):
-    """Full 2 s ARMANDA runs (no plots), shared by the tests that read their files."""
-    base = tmp_path_factory.mktemp("armanda")
+def _run_cache(tmp_path_factory, scenario):
+    """Runs of ``scenario`` (no plots), one per (label, overrides, passive), made once."""
+    base = tmp_path_factory.mktemp(scenario)
     cache = {}
 
     def get(label, *sets, passive=False):
         key = (label, sets, passive)
         if key not in cache:
-            cfg = load("armanda", sets=list(sets))
-            cache[key] = run(scenarios.get("armanda"), cfg, base / label, passive=passive, plots=False)
+            cfg = load(scenario, sets=list(sets))
+            cache[key] = run(scenarios.get(scenario), cfg, base / label, passive=passive, plots=False)
         return cache[key]
     return get
+
+
+@pytest.fixture(scope="session")
+def armanda_runs(tmp_path_factory):
+    """Full 2 s ARMANDA runs, shared by the tests that read their files."""
+    return _run_cache(tmp_path_factory, "armanda")
+
+
+@pytest.fixture(scope="session")
+def sled_runs(tmp_path_factory):
+    """Full 1.5 s sled runs, shared by the tests that read their files."""
+    return _run_cache(tmp_path_factory, "sled")

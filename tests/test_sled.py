@@ -4,25 +4,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from ahbm import scenarios
 from ahbm.config import load
 from ahbm.coupling import resolve_model_path
-from ahbm.run import run
 from equations import check_controller_files, col, read
-
-
-@pytest.fixture(scope="module")
-def sled_runs(tmp_path_factory):
-    base = tmp_path_factory.mktemp("sled")
-    cache = {}
-
-    def get(label, *sets, passive=False):
-        key = (label, sets, passive)
-        if key not in cache:
-            cache[key] = run(scenarios.get("sled"), load("sled", sets=list(sets)), base / label,
-                             passive=passive, plots=False)
-        return cache[key]
-    return get
 
 
 def test_model_facts():
