@@ -172,9 +172,11 @@ class PadeDelay:
         self.order, self.T = order, T
         self.delay_used = T
         self.rounded = False
-        num, den = pade_coefficients(order, T)
+        # Built in time measured in units of T (s·T → s), where the coefficients are
+        # O(1): tf2ss on the raw polynomials is ill-conditioned for small T and high order.
+        num, den = pade_coefficients(order, 1.0)
         A, B, C, D = signal.tf2ss(num, den)
-        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), dt, method="bilinear")
+        Ad, Bd, Cd, Dd, _ = signal.cont2discrete((A, B, C, D), dt / T, method="bilinear")
         self._A = Ad.tolist()
         self._B = Bd[:, 0].tolist()
         self._C = Cd[0].tolist()
