@@ -141,7 +141,7 @@ def render_run(run_dir: Path, fps: float = 30.0, slowmo: float = 1.0, width: int
 
 
 def render_side_by_side(run_dirs: list[Path], out: Path, fps: float = 30.0, slowmo: float = 1.0,
-                        width: int = 480, height: int = 360) -> Path:
+                        width: int = 640, height: int = 480) -> Path:
     """One video with the runs side by side (the delay modes of a comparison)."""
     columns = []
     for d in run_dirs:
