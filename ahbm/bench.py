@@ -5,10 +5,12 @@ medians reported:
 
 * raw: ``mj_step`` with fixed ``ctrl`` — the floor — and open-loop
   ``mujoco.rollout`` throughput on all cores (µs per simulation step);
-* closed loop: the controller as MuJoCo's control callback, every delay mode
-  and both activation flavours, no recording;
-* sweep: the ``ahbm sweep`` path (process pool, one single run per variant,
-  files and metrics included) at 1, 16 and 256 variants, µs per simulation step;
+* closed loop: the controller as MuJoCo's control callback — compiled (the
+  default engine) and in Python — every delay mode and both activation
+  flavours, no recording;
+* sweep: the ``ahbm sweep`` path (process pool, one single run per variant of
+  the scenario's own duration, files and metrics included) at 1, 16 and 256
+  variants, µs per simulation step;
 * memory and time per step of a recorded run against its length, each in its
   own process (peak RSS).
 """
@@ -31,6 +33,7 @@ from .config import load
 
 MODELS = {"elbow": "armanda", "seated_trunk": "sled"}
 DELAYS = ("true", "lcm", "none", "native")
+ENGINES = ("compiled", "python")
 FLAVOURS = ("uctrl1", "lcm")
 
 
@@ -50,10 +53,15 @@ def time_raw(scenario: str, n: int) -> float:
     return (time.perf_counter() - t0) / n * 1e6
 
 
-def time_closed(scenario: str, delay: str, flavour: str, n: int) -> float:
+def time_closed(scenario: str, delay: str, flavour: str, n: int, engine: str = "compiled") -> float:
     s = _session(scenario, [f"delay.mode={delay}", f"activation.flavour={flavour}"])
     m, d = s.model, s.data
-    with s.loop.installed():
+    if engine == "compiled":
+        from .fast import CompiledLoop
+        ctx = CompiledLoop(s).installed()
+    else:
+        ctx = s.loop.installed()
+    with ctx:
         t0 = time.perf_counter()
         for _ in range(n):
             mujoco.mj_step(m, d)
@@ -80,9 +88,12 @@ def time_rollout(scenario: str, nstep: int) -> float:
     return dt / (nbatch * nstep) * 1e6
 
 
-def time_sweep(scenario: str, batch: int, duration: float, workers: int) -> float:
+def time_sweep(scenario: str, batch: int, duration: float | None, workers: int) -> float:
+    """Per-simulation-step cost of a sweep of ``batch`` variants of the scenario as a user
+    runs it (its own duration unless given), metrics written every 100th step."""
     from .sweep import sweep
     dt = load(scenario).simulation.timestep
+    duration = duration or load(scenario).simulation.duration
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "s.toml"
         kp = "controller.elbow.Kp" if scenario == "armanda" else "controller.cervical.Kp"
@@ -117,27 +128,29 @@ def run_length(scenario: str, duration: float) -> tuple[float, float]:
 
 
 def bench(json_path: Path | None = None, quick: bool = False, stream=sys.stdout) -> dict:
-    n = 3000 if quick else 40000
+    n = 3000 if quick else 20000
     reps = 2 if quick else 5
     lengths = (0.05, 0.1, 0.2) if quick else (1.0, 10.0, 100.0)
-    sweep_duration = 0.02 if quick else 0.5
+    sweep_duration = 0.02 if quick else None          # None: the scenario's own duration
     workers = os.cpu_count() or 1
     out: dict = {"machine": {"cores": workers, "mujoco": mujoco.__version__, "quick": quick}, "models": {}}
     for model, scenario in MODELS.items():
-        raw, closed = [], {(dl, fl): [] for dl in DELAYS for fl in FLAVOURS}
+        raw = []
+        closed = {(dl, fl, en): [] for en in ENGINES for dl in DELAYS for fl in FLAVOURS}
         for _ in range(reps):                    # interleaved: raw and every closed loop in each round
             raw.append(time_raw(scenario, n))
             for key in closed:
-                closed[key].append(time_closed(scenario, *key, n))
+                closed[key].append(time_closed(scenario, *key[:2], n, engine=key[2]))
         raw_us = statistics.median(raw)
         roll_us = statistics.median([time_rollout(scenario, n // 10) for _ in range(reps)])
-        entry = {"raw_us": raw_us, "rollout_us_per_sim_step": roll_us, "closed_loop": {}, "sweep": {},
-                 "run_length": {}}
-        for (dl, fl), v in closed.items():
+        entry = {"raw_us": raw_us, "rollout_us_per_sim_step": roll_us, "closed_loop": {},
+                 "closed_loop_python": {}, "sweep": {}, "run_length": {}}
+        for (dl, fl, en), v in closed.items():
             us = statistics.median(v)
             key = dl if fl == "uctrl1" else f"{dl}/{fl}"
-            entry["closed_loop"][key] = {"us": us, "ratio": us / raw_us,
-                                         "real_time_factor": load(scenario).simulation.timestep * 1e6 / us}
+            table = "closed_loop" if en == "compiled" else "closed_loop_python"
+            entry[table][key] = {"us": us, "ratio": us / raw_us,
+                                 "real_time_factor": load(scenario).simulation.timestep * 1e6 / us}
         for batch in (1, 16, 256):
             us = time_sweep(scenario, batch, sweep_duration, workers)
             entry["sweep"][str(batch)] = {"us_per_sim_step": us, "ratio": us / roll_us}
@@ -155,9 +168,10 @@ def _print(model: str, e: dict, stream) -> None:
     w = stream.write
     w(f"\n{model}: raw mj_step {e['raw_us']:.2f} us; open-loop rollout {e['rollout_us_per_sim_step']:.2f} "
       f"us per simulation step on all cores\n")
-    w(f"  {'closed loop':<24}{'us/step':>9}{'x raw':>8}{'x real time':>13}\n")
-    for k, v in e["closed_loop"].items():
-        w(f"  {k:<24}{v['us']:9.2f}{v['ratio']:8.2f}{v['real_time_factor']:13.1f}\n")
+    for table, label in (("closed_loop", "closed loop, compiled"), ("closed_loop_python", "closed loop, Python")):
+        w(f"  {label:<24}{'us/step':>9}{'x raw':>8}{'x real time':>13}\n")
+        for k, v in e[table].items():
+            w(f"  {k:<24}{v['us']:9.2f}{v['ratio']:8.2f}{v['real_time_factor']:13.1f}\n")
     w(f"  {'sweep (variants)':<24}{'us/sim-step':>12}{'x rollout':>10}\n")
     for k, v in e["sweep"].items():
         w(f"  {k:<24}{v['us_per_sim_step']:12.2f}{v['ratio']:10.2f}\n")

@@ -22,6 +22,7 @@ from .delay import DELAY_MODES, samples_for
 MUSCLE_LAWS = ("mujoco", "mat156")
 INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
 SENSORS = ("elbow_flexion", "sagittal")
+ENGINES = ("auto", "compiled", "python")
 
 
 class ConfigError(ValueError):
@@ -72,6 +73,7 @@ class SimulationParams:
     duration: float = _f(2.0, _positive, "simulated time [s]")
     output_every: int = _f(1, _at_least_one, "write every n-th step")
     integrator: str = _f("implicitfast", _one_of(INTEGRATORS), "MuJoCo integrator")
+    engine: str = _f("auto", _one_of(ENGINES), "closed loop in C (compiled), Python, or auto: C where it applies")
 
 
 @dataclass(frozen=True)

@@ -133,10 +133,12 @@ class Multisine:
 
     def __post_init__(self) -> None:
         import numpy as np
-        object.__setattr__(self, "_w", 2 * np.pi * np.array(self.freqs))
-        object.__setattr__(self, "_a", np.array(self.amps))
-        object.__setattr__(self, "_p", np.array(self.phases))
+        w = (2 * np.pi * np.array(self.freqs)).tolist()
+        object.__setattr__(self, "_lines", tuple(zip(self.amps, w, self.phases)))
 
     def force(self, t: float, q: float = 0.0, qdot: float = 0.0) -> float:
-        import numpy as np
-        return float(self._a @ np.cos(self._w * t + self._p))
+        # A plain sum of libm cosines, in line order: the compiled loop does the same.
+        s = 0.0
+        for a, w, p in self._lines:
+            s += a * math.cos(w * t + p)
+        return s

@@ -146,6 +146,98 @@ class Session:
         self.n, self.counter, self.l0 = st["n"], st["counter"], st["l0"]
 
 
+def _step_python(s: Session, rec, pending, scenario, ck_steps, rd, stop, progress) -> None:
+    """Step with the Python closed loop as MuJoCo's control callback; a row per recorded advance."""
+    model, data = s.model, s.data
+    after_row = scenario.after_step_row
+    badqacc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+    for n in range(s.n, s.n_steps):
+        t_before = data.time
+        mujoco.mj_step(model, data)
+        s.n = n + 1
+        if badqacc.number:
+            # MuJoCo has already reset the state; report the step that failed.
+            raise Divergence(f"qacc not finite (MuJoCo's bad-acceleration warning) in the step "
+                             f"from t = {t_before:.6g} s (step {n})")
+        if pending:
+            rec.append(pending.pop() + after_row(model, data))
+        if n % 10 == 0:
+            _check_finite(data, n)
+            if progress is not None and n % 2000 == 0:
+                progress(n, s.n_steps)
+        if ck_steps and s.n % ck_steps == 0 and s.n < s.n_steps:
+            rec.flush()
+            p = _snapshot_path(rd.tmp, data.time)
+            p.parent.mkdir(exist_ok=True)
+            with open(p, "wb") as f:
+                pickle.dump(s.state(), f)
+        if stop[0]:
+            raise KeyboardInterrupt
+    _check_finite(data, s.n)
+
+
+def _step_compiled(s: Session, fast, rec, scenario, every: int, stop, progress) -> None:
+    """Step with the compiled loop: MuJoCo runs the steps between two recorded ones
+    by itself (``mj_step(nstep=k)``), so Python only touches the recorded steps.
+    Divergence is then caught at the end of such a run of steps (at most
+    ``output_every`` steps late; with the default of 1, on the step)."""
+    model, data = s.model, s.data
+    after_row = scenario.after_step_row
+    badqacc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+    n_end = s.n_steps
+    next_progress = 0
+    while s.n < n_end:
+        n0, t_before = s.n, data.time
+        gap = (every - s.counter % every) % every       # steps before the next recorded one
+        if gap:
+            k = min(gap, n_end - s.n)
+            mujoco.mj_step(model, data, nstep=k)
+            row = None
+        else:
+            k = 1
+            qvel = data.qvel.copy()                     # the row's velocities are those at t_n
+            mujoco.mj_step(model, data)
+            row = fast.row(t_before, scenario, qvel)
+        s.counter += k
+        s.n += k
+        if badqacc.number:
+            where = f"step {n0}" if k == 1 else f"steps {n0}–{n0 + k - 1}"
+            raise Divergence(f"qacc not finite (MuJoCo's bad-acceleration warning) in {where}, "
+                             f"from t = {t_before:.6g} s")
+        if row is not None:
+            rec.append(row + after_row(model, data))
+        _check_finite(data, s.n)
+        if progress is not None and s.n >= next_progress:
+            progress(s.n, n_end)
+            next_progress += 2000
+        if stop[0]:
+            raise KeyboardInterrupt
+    _check_finite(data, s.n)
+
+
+def choose_engine(cfg: Config, s: Session, checkpointing: bool = False):
+    """The compiled loop where it applies and ``simulation.engine`` allows it, else None.
+
+    It does not cover the mat156 law (Python gain/bias callbacks), RK4 (whose
+    last stage overwrites the lengths a row records) or checkpoints (which
+    pickle the Python blocks); ``auto`` then uses Python, ``compiled`` is an error."""
+    engine = cfg.simulation.engine
+    if engine == "python":
+        return None
+    why = ("the mat156 muscle law" if cfg.muscle.law == "mat156" else
+           "the RK4 integrator" if cfg.simulation.integrator == "RK4" else
+           "checkpoints and resume" if checkpointing else None)
+    if why is None:
+        from .fast import CompiledLoop, CompileError
+        try:
+            return CompiledLoop(s)
+        except CompileError as e:
+            why = str(e)
+    if engine == "compiled":
+        raise ConfigError("simulation.engine", f"'compiled' does not cover {why}; use 'auto' or 'python'")
+    return None
+
+
 def _snapshot_path(d: Path, t: float) -> Path:
     return d / "checkpoints" / f"t{t:012.6f}.pkl"
 
@@ -182,6 +274,7 @@ def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = F
             shutil.rmtree(rd.tmp / "plots", ignore_errors=True)
             rows0 = (s.counter + every - 1) // every
         rec = rd.record(segments, files, resume_rows=rows0)
+        fast = choose_engine(cfg, s, checkpointing=bool(ck_steps) or _resume is not None)
         pending: list = []
         native = loop.native
 
@@ -194,38 +287,17 @@ def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = F
             live = controller.angles_of(loop.read_live_points(d)) if native else controller.y
             pending.append([d.time] + controller.controller_signals(live) + controller.u_m
                            + controller.excitation + controller.activation
-                           + d.actuator_length.tolist() + scenario.state_row(model, d, live))
+                           + d.actuator_length.tolist() + scenario.state_row(model, d, live, d.qvel))
 
         loop.on_advance = on_advance
         status, message = "ok", ""
         t0 = time.perf_counter()
-        after_row = scenario.after_step_row
-        badqacc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
         try:
-            with _sigint_flag() as stop, loop.installed():
-                for n in range(s.n, s.n_steps):
-                    t_before = data.time
-                    mujoco.mj_step(model, data)
-                    s.n = n + 1
-                    if badqacc.number:
-                        # MuJoCo has already reset the state; report the step that failed.
-                        raise Divergence(f"qacc not finite (MuJoCo's bad-acceleration warning) in the step "
-                                         f"from t = {t_before:.6g} s (step {n})")
-                    if pending:
-                        rec.append(pending.pop() + after_row(model, data))
-                    if n % 10 == 0:
-                        _check_finite(data, n)
-                        if progress is not None and n % 2000 == 0:
-                            progress(n, s.n_steps)
-                    if ck_steps and s.n % ck_steps == 0 and s.n < s.n_steps:
-                        rec.flush()
-                        p = _snapshot_path(rd.tmp, data.time)
-                        p.parent.mkdir(exist_ok=True)
-                        with open(p, "wb") as f:
-                            pickle.dump(s.state(), f)
-                    if stop[0]:
-                        raise KeyboardInterrupt
-                _check_finite(data, s.n)
+            with _sigint_flag() as stop, (fast.installed() if fast else loop.installed()):
+                if fast is not None:
+                    _step_compiled(s, fast, rec, scenario, every, stop, progress)
+                else:
+                    _step_python(s, rec, pending, scenario, ck_steps, rd, stop, progress)
         except Divergence as e:
             status, message = "diverged", f"simulation diverged: {e}"
         except KeyboardInterrupt:
@@ -244,6 +316,7 @@ def run(scenario, cfg: Config, out: Path, force: bool = False, passive: bool = F
             "warnings": list(cfg.warnings),
             "metrics": metrics,
             "steps": s.n,
+            "engine": "compiled" if fast is not None else "python",
             "wall_time_s": round(wall, 3),
             "us_per_step": round(wall / max(s.n - (state["n"] if _resume else 0), 1) * 1e6, 3),
             "versions": versions(),

@@ -86,8 +86,8 @@ class Armanda:
         return (["elbow_deg", "elbow_dps", "handle_force_N"]
                 + [f"{model.actuator(a).name}.force_N" for a in range(model.nu)])
 
-    def state_row(self, m, d, y_live) -> list[float]:
-        return [y_live[0] * DEG, float(d.qvel[self._dof]) * DEG, self.load.F]
+    def state_row(self, m, d, y_live, qvel) -> list[float]:
+        return [y_live[0] * DEG, float(qvel[self._dof]) * DEG, self.load.F]
 
     def after_step_row(self, m, d) -> list[float]:
         return (-d.actuator_force).tolist()        # tension positive

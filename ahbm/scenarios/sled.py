@@ -74,13 +74,13 @@ class Sled:
             "head_x_rel_T1_mm", "head_z_rel_T1_mm", "head_rot_deg", "seat_vx_mps",
             "seat_ax_mps2", "pelvis_vz_mps"]
 
-    def state_row(self, m, d, y_live) -> list[float]:
+    def state_row(self, m, d, y_live, qvel) -> list[float]:
         x = d.site_xpos
         h, t1 = x[self._hcog], x[self._t1]
         return [v * DEG for v in y_live] + [
             (h[0] - t1[0]) * 1000.0, (h[2] - t1[2]) * 1000.0,
             (self._head_angle(d) - self._head0) * DEG, self.load.seat_vx, self.load.a,
-            float(d.qvel[self._pelvis_z])]
+            float(qvel[self._pelvis_z])]
 
     def after_step_row(self, m, d) -> list[float]:
         return []

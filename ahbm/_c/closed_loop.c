@@ -1,0 +1,281 @@
+/* The ahbm controller chain as a MuJoCo control callback in C.
+ *
+ * A line-by-line transcription of the Python blocks (ahbm.angle, ahbm.delay,
+ * ahbm.pid, ahbm.recruitment, ahbm.activation) and of the coupling's loads, in
+ * the same order of floating-point operations, so the two paths agree to the
+ * last bit wherever Python does scalar arithmetic (see tests/test_fast.py).
+ * Parameters and state live in three arrays owned by Python (ahbm/fast.py),
+ * laid out there; this file only reads the layout.
+ * Compile with -ffp-contract=off: a fused multiply-add would change results.
+ */
+#include <math.h>
+#include <mujoco/mujoco.h>
+
+static const int *I;     /* integer parameters */
+static const double *P;  /* real parameters */
+static double *S;        /* state */
+
+/* header of I */
+enum { I_NC, I_NM, I_FLAVOUR, I_PASSIVE, I_CALLS_PER_STEP, I_NATIVE, I_LOAD, I_CSTRIDE, I_MSTRIDE,
+       I_CTRL0, I_MUS0, I_PC0, I_PM0, I_PA0, I_PL0, I_SC0, I_SM0, I_SG0, I_LOADI0, I_HEADER };
+/* per controller in I */
+enum { C_SENSOR, C_NPTS, C_PT0, C_PT1, C_PT2, C_DMODE, C_N, C_M, C_PORDER, C_CLAMP, C_BUF, C_ISTRIDE };
+/* per controller in P */
+enum { PC_R, PC_KP, PC_KI, PC_KD, PC_BETA, PC_DT, PC_IE0, PC_XDIR, PC_LCMB, PC_PD,
+       PC_PA = 10, PC_PB = 26, PC_PC = 30, PC_PXSS = 34, PC_STRIDE = 38 };
+/* per controller in S */
+enum { SC_STARTED, SC_IDX, SC_COUNT, SC_Y, SC_YD, SC_YPREV, SC_PX, SC_E = 10, SC_IE, SC_DE, SC_U,
+       SC_Y0SET, SC_Y0, SC_PSTARTED, SC_DSTARTED, SC_STRIDE };
+/* per muscle in S */
+enum { SM_UM, SM_NE, SM_NA, SM_NAS, SM_OUT, SM_STRIDE };
+/* global state */
+enum { SG_CALLS, SG_STARTED_ACT, SG_STEPS, SG_F, SG_A, SG_SEATV, SG_STRIDE };
+
+static double clamp(double v, double lo, double hi) { return v > hi ? hi : (v < lo ? lo : v); }
+
+static double sensor_angle(int c, const double *pts[3], double *sc) {
+  const int *ic = I + I[I_CTRL0] + c * C_ISTRIDE;
+  if (ic[C_SENSOR] == 0) {
+    const double *sh = pts[0], *el = pts[1], *wr = pts[2];
+    double hx = el[0] - sh[0], hy = el[1] - sh[1], hz = el[2] - sh[2];
+    double ux = wr[0] - el[0], uy = wr[1] - el[1], uz = wr[2] - el[2];
+    double dot = hx * ux + hy * uy + hz * uz;
+    double norm = sqrt((hx * hx + hy * hy + hz * hz) * (ux * ux + uy * uy + uz * uz));
+    double cc = dot / (norm > 1e-20 ? norm : 1e-20);
+    return acos(cc > 1.0 ? 1.0 : (cc < -1.0 ? -1.0 : cc));
+  }
+  double a = atan2(pts[0][0] - pts[1][0], pts[0][2] - pts[1][2]);
+  if (sc[SC_Y0SET] == 0.0) { sc[SC_Y0SET] = 1.0; sc[SC_Y0] = a; }
+  return a - sc[SC_Y0];
+}
+
+static double delay_update(int c, double y, double *sc) {
+  const int *ic = I + I[I_CTRL0] + c * C_ISTRIDE;
+  const double *pc = P + I[I_PC0] + c * PC_STRIDE;
+  int mode = ic[C_DMODE];
+  if (mode == 0) { sc[SC_YD] = y; return y; }
+  if (mode == 1) {                                     /* TrueDelay */
+    int N = ic[C_N], M = ic[C_M];
+    double *buf = S + ic[C_BUF];
+    if (sc[SC_DSTARTED] == 0.0) {
+      sc[SC_DSTARTED] = 1.0;
+      for (int i = 0; i < N; i++) buf[i] = y;
+      sc[SC_COUNT] = 0.0;
+    }
+    if (sc[SC_COUNT] == 0.0) {
+      if (N) {
+        int i = (int)sc[SC_IDX];
+        sc[SC_YD] = buf[i];
+        buf[i] = y;
+        i += 1;
+        sc[SC_IDX] = (i == N) ? 0.0 : (double)i;
+      } else {
+        sc[SC_YD] = y;
+      }
+    }
+    sc[SC_COUNT] += 1.0;
+    if ((int)sc[SC_COUNT] == M) sc[SC_COUNT] = 0.0;
+    return sc[SC_YD];
+  }
+  if (mode == 2) {                                     /* LcmFilterDelay, Tustin */
+    if (sc[SC_DSTARTED] != 0.0) {
+      sc[SC_YD] = sc[SC_YD] + pc[PC_LCMB] * (y + sc[SC_YPREV] - 2.0 * sc[SC_YD]);
+    } else {
+      sc[SC_DSTARTED] = 1.0;
+      sc[SC_YD] = y;
+    }
+    sc[SC_YPREV] = y;
+    return sc[SC_YD];
+  }
+  /* PadeDelay: state space, same summation order as the Python list path */
+  int n = ic[C_PORDER];
+  double *x = sc + SC_PX;
+  if (sc[SC_DSTARTED] == 0.0) {
+    sc[SC_DSTARTED] = 1.0;
+    for (int i = 0; i < n; i++) x[i] = pc[PC_PXSS + i] * y;
+  }
+  double out = pc[PC_PD] * y;
+  for (int i = 0; i < n; i++) out = out + pc[PC_PC + i] * x[i];
+  double xn[4];
+  for (int i = 0; i < n; i++) {
+    double s = pc[PC_PA + 4 * i] * x[0];
+    for (int j = 1; j < n; j++) s = s + pc[PC_PA + 4 * i + j] * x[j];
+    xn[i] = s + pc[PC_PB + i] * y;
+  }
+  for (int i = 0; i < n; i++) x[i] = xn[i];
+  sc[SC_YD] = out;
+  return out;
+}
+
+static double pid_update(int c, double r, double yd, double *sc) {
+  const int *ic = I + I[I_CTRL0] + c * C_ISTRIDE;
+  const double *pc = P + I[I_PC0] + c * PC_STRIDE;
+  double e = r - yd;
+  if (sc[SC_PSTARTED] != 0.0) {
+    double e_prev = sc[SC_E];
+    sc[SC_IE] += 0.5 * (e_prev + e) * pc[PC_DT];
+    sc[SC_DE] += pc[PC_BETA] * ((e - e_prev) / pc[PC_DT] - sc[SC_DE]);
+  } else {
+    sc[SC_PSTARTED] = 1.0;
+    sc[SC_IE] = pc[PC_IE0];
+    sc[SC_DE] = 0.0;
+  }
+  sc[SC_E] = e;
+  double u = (pc[PC_KP] * e + pc[PC_KI] * sc[SC_IE] + pc[PC_KD] * sc[SC_DE]) * pc[PC_XDIR];
+  if (ic[C_CLAMP]) u = u > 1.0 ? 1.0 : (u < -1.0 ? -1.0 : u);
+  sc[SC_U] = u;
+  return u;
+}
+
+static void activation_update(double *sm_all, const double *pm_all, int nm, int nc) {
+  const double *pa = P + I[I_PA0];     /* ke, ka, kd */
+  double ke = pa[0], ka = pa[1], kd = pa[2];
+  double *sg = S + I[I_SG0];
+  int mstride = I[I_MSTRIDE];
+  if (sg[SG_STARTED_ACT] == 0.0) {
+    sg[SG_STARTED_ACT] = 1.0;
+    for (int m = 0; m < nm; m++) {
+      double *sm = sm_all + m * SM_STRIDE;
+      const double *pm = pm_all + m * mstride;
+      if (I[I_FLAVOUR] == 0) {
+        double v = clamp(sm[SM_UM], 0.005, 1.0);
+        sm[SM_NE] = v; sm[SM_NA] = v; sm[SM_OUT] = v;
+      } else {
+        double v = 0.0 + pm[nc + 1];
+        sm[SM_OUT] = v > 1.0 ? 1.0 : (v < 0.005 ? 0.005 : v);
+      }
+    }
+    return;
+  }
+  for (int m = 0; m < nm; m++) {
+    double *sm = sm_all + m * SM_STRIDE;
+    const double *pm = pm_all + m * mstride;
+    if (I[I_FLAVOUR] == 0) {
+      double e = sm[SM_NE] + (sm[SM_UM] - sm[SM_NE]) * ke;
+      e = e > 1.0 ? 1.0 : (e < 0.005 ? 0.005 : e);
+      sm[SM_NE] = e;
+      double a = sm[SM_NA];
+      a += (e - a) * (e > a ? ka : kd);
+      sm[SM_NA] = a > 1.0 ? 1.0 : (a < 0.005 ? 0.005 : a);
+      sm[SM_OUT] = sm[SM_NA];
+    } else {
+      double cc = pm[nc + 1], lo = pm[nc + 2], hi = pm[nc + 3];
+      double u = sm[SM_UM];
+      u = u > 1.0 ? 1.0 : (u < 0.0 ? 0.0 : u);
+      double e = sm[SM_NE] + (u - sm[SM_NE]) * ke;
+      e = e > hi ? hi : (e < lo ? lo : e);
+      sm[SM_NE] = e;
+      double a = sm[SM_NAS];
+      a += (e - a) * (e > a ? ka : kd);
+      a = a > hi ? hi : (a < lo ? lo : a);
+      sm[SM_NAS] = a;
+      double v = a + cc;
+      sm[SM_OUT] = v > 1.0 ? 1.0 : (v < 0.005 ? 0.005 : v);
+    }
+  }
+}
+
+static void apply_load(const mjModel *m, mjData *d) {
+  int kind = I[I_LOAD];
+  if (kind == 0) return;
+  const double *pl = P + I[I_PL0];
+  double *sg = S + I[I_SG0];
+  double dt = pl[0];
+  double t = nearbyint(d->time / dt) * dt;
+  if (kind == 4) {                                     /* SeatFrameLoad */
+    sg[SG_SEATV] += sg[SG_A] * dt;
+    double a = (pl[1] <= t && t <= pl[2]) ? pl[3] : 0.0;
+    sg[SG_A] = a;
+    ((mjModel *)m)->opt.gravity[0] = -a;
+    ((mjModel *)m)->opt.gravity[2] = pl[4];
+    return;
+  }
+  const int *il = I + I[I_LOADI0];   /* joint id, qadr, vadr, body, site0, site1 */
+  double end = pl[1];
+  if (t >= end && sg[SG_F] == 0.0) return;
+  double q = d->qpos[il[1]], qdot = d->qvel[il[2]];
+  double F = 0.0;
+  if (kind == 1) {                                     /* ConstrainedRotation */
+    double r = pl[2], amp = pl[3], ramp = pl[4], hold = pl[5], K = pl[6], B = pl[7], lever = pl[8];
+    if (t < hold) {
+      double off, vel;
+      if (t <= 0.0) { off = 0.0; vel = 0.0; }
+      else if (t >= ramp) { off = amp; vel = 0.0; }
+      else {
+        double w = M_PI / ramp;
+        off = 0.5 * amp * (1.0 - cos(w * t));
+        vel = 0.5 * amp * w * sin(w * t);
+      }
+      double q_ref = r + off;
+      F = (K * (q_ref - q) + B * (vel - qdot)) / lever;
+    }
+  } else if (kind == 2) {                              /* ForcePulse */
+    F = (pl[2] <= t && t < pl[2] + pl[3]) ? pl[4] : 0.0;
+  } else {                                             /* Multisine */
+    int n = (int)pl[2];
+    double s = 0.0;
+    for (int k = 0; k < n; k++) s += pl[3 + k] * cos(pl[3 + n + k] * t + pl[3 + 2 * n + k]);
+    F = s;
+  }
+  mjtNum *frc = d->xfrc_applied + 6 * il[3];
+  if (F == 0.0) {
+    if (sg[SG_F] != 0.0) { frc[0] = 0.0; frc[1] = 0.0; frc[2] = 0.0; }
+    sg[SG_F] = 0.0;
+    return;
+  }
+  sg[SG_F] = F;
+  const mjtNum *ax = d->xaxis + 3 * il[0];
+  const mjtNum *p0 = d->site_xpos + 3 * il[4], *p1 = d->site_xpos + 3 * il[5];
+  double ux = p1[0] - p0[0], uy = p1[1] - p0[1], uz = p1[2] - p0[2];
+  double nx = ax[1] * uz - ax[2] * uy, ny = ax[2] * ux - ax[0] * uz, nz = ax[0] * uy - ax[1] * ux;
+  double s = F / sqrt(nx * nx + ny * ny + nz * nz);
+  frc[0] = nx * s; frc[1] = ny * s; frc[2] = nz * s;
+}
+
+static void advance(const mjModel *m, mjData *d) {
+  int nc = I[I_NC], nm = I[I_NM];
+  double u[16];
+  for (int c = 0; c < nc; c++) {
+    const int *ic = I + I[I_CTRL0] + c * C_ISTRIDE;
+    double *sc = S + I[I_SC0] + c * SC_STRIDE;
+    const double *pts[3];
+    for (int k = 0; k < ic[C_NPTS]; k++) {
+      int id = ic[C_PT0 + k];
+      pts[k] = I[I_NATIVE] ? d->sensordata + id : d->site_xpos + 3 * id;
+    }
+    double y = sensor_angle(c, pts, sc);
+    sc[SC_Y] = y;
+    double yd = delay_update(c, y, sc);
+    u[c] = pid_update(c, P[I[I_PC0] + c * PC_STRIDE + PC_R], yd, sc);
+  }
+  double *sm_all = S + I[I_SM0];
+  const double *pm_all = P + I[I_PM0];
+  int mstride = I[I_MSTRIDE];
+  const int *im_all = I + I[I_MUS0];
+  if (!I[I_PASSIVE]) {         /* passive: activations held, recruitment not run (as in Python) */
+    for (int mm = 0; mm < nm; mm++) {
+      const double *pm = pm_all + mm * mstride;
+      const int *im = im_all + mm * (2 + nc);
+      double s = 0.0;
+      for (int k = 0; k < im[1]; k++) { int c = im[2 + k]; s += u[c] * pm[c]; }
+      sm_all[mm * SM_STRIDE + SM_UM] = (s > 0.0 ? s : 0.0) + pm[nc];
+    }
+    activation_update(sm_all, pm_all, nm, nc);
+  }
+  for (int mm = 0; mm < nm; mm++) {
+    const double *pm = pm_all + mm * mstride;
+    double a = I[I_PASSIVE] ? pm[nc + 4] : sm_all[mm * SM_STRIDE + SM_OUT];
+    d->ctrl[im_all[mm * (2 + nc)]] = a;
+  }
+  apply_load(m, d);
+  S[I[I_SG0] + SG_STEPS] += 1.0;
+}
+
+void ahbm_bind(const int *iparams, const double *params, double *state) { I = iparams; P = params; S = state; }
+
+void ahbm_control(const mjModel *m, mjData *d) {
+  double *sg = S + I[I_SG0];
+  if (sg[SG_CALLS] == 0.0) advance(m, d);
+  sg[SG_CALLS] += 1.0;
+  if ((int)sg[SG_CALLS] == I[I_CALLS_PER_STEP]) sg[SG_CALLS] = 0.0;
+}

@@ -1,0 +1,239 @@
+"""The compiled closed loop: the controller chain as a C control callback.
+
+``ahbm/_c/closed_loop.c`` transcribes the Python blocks operation for
+operation; this module lays their parameters and state out in three numpy
+arrays, compiles the C file once with the system C compiler against the
+MuJoCo headers shipped in the ``mujoco`` wheel (cached by source and MuJoCo
+version), and installs it through ``mujoco.set_mjcb_control`` as a ctypes
+function pointer, so a step costs MuJoCo's own ``mj_step`` and little more.
+
+It serves single runs stepped from Python (``ahbm bench``); the Python
+blocks stay the reference, and ``tests/test_fast.py`` holds the two paths
+bit for bit equal.  ``mat156`` (Python gain/bias callbacks) is not covered.
+"""
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from .activation import LcmActivation
+from .angle import ElbowFlexionAngle
+from .coupling import HandleLoad, SeatFrameLoad
+from .delay import LcmFilterDelay, NoDelay, PadeDelay, TrueDelay
+from .perturbation import ConstrainedRotation, ForcePulse, Multisine
+
+SOURCE = Path(__file__).resolve().parent / "_c" / "closed_loop.c"
+# layout constants, as in closed_loop.c
+I_HEADER, C_ISTRIDE, PC_STRIDE, SC_STRIDE, SM_STRIDE, SG_STRIDE = 19, 11, 38, 18, 5, 6
+SC_IDX, SC_Y, SC_YD, SC_E, SC_IE, SC_DE, SC_U = 1, 3, 4, 10, 11, 12, 13
+SM_UM, SM_NE, SM_OUT = 0, 1, 4
+
+
+class CompileError(RuntimeError):
+    pass
+
+
+_LIB = None
+
+
+def library():
+    """The compiled callback library (built on first use, then cached)."""
+    global _LIB
+    if _LIB is not None:
+        return _LIB
+    include = Path(mujoco.__file__).resolve().parent / "include"
+    key = hashlib.sha256(SOURCE.read_bytes() + mujoco.__version__.encode()).hexdigest()[:16]
+    cache = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "ahbm"
+    so = cache / f"closed_loop-{key}.so"
+    if not so.exists():
+        cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+        if cc is None:
+            raise CompileError("no C compiler (cc) found for the compiled closed loop")
+        cache.mkdir(parents=True, exist_ok=True)
+        tmp = so.with_name(f".{so.name}.{os.getpid()}")
+        p = subprocess.run([cc, "-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-fast-math",
+                            f"-I{include}", str(SOURCE), "-o", str(tmp), "-lm"], capture_output=True, text=True)
+        if p.returncode != 0:
+            raise CompileError(f"compiling {SOURCE.name} failed: {p.stderr.strip().splitlines()[-1:]}")
+        os.replace(tmp, so)
+    lib = ctypes.CDLL(str(so))
+    lib.ahbm_bind.argtypes = [ctypes.c_void_p] * 3
+    lib.ahbm_bind.restype = None
+    _LIB = lib
+    return lib
+
+
+class CompiledLoop:
+    """The compiled counterpart of :class:`ahbm.coupling.ClosedLoop` for one Session."""
+
+    def __init__(self, session) -> None:
+        ctl, loop, m = session.controller, session.loop, session.model
+        if loop.muscles is not None:
+            raise CompileError("the compiled loop does not cover the mat156 muscle law")
+        nc, nm = len(ctl.controller_names), len(ctl.muscle_names)
+        ints = [0] * I_HEADER
+        reals: list[float] = []
+        sizes = {}
+        # controllers
+        ints[9] = len(ints)                                   # I_CTRL0
+        pts_all = loop._sensor_adr if loop.native else None
+        k = 0
+        buf_requests = []
+        for c in range(nc):
+            idx = ctl._point_idx[c]
+            if loop.native:
+                pts = [pts_all[k + j] for j in range(len(idx))]
+                k += len(idx)
+            else:
+                pts = [loop.site_ids[i] for i in idx]
+            d = ctl.delays[c]
+            mode = {NoDelay: 0, TrueDelay: 1, LcmFilterDelay: 2, PadeDelay: 3}[type(d)]
+            row = [0 if isinstance(ctl.sensors[c], ElbowFlexionAngle) else 1, len(pts), *(pts + [0, 0, 0])[:3],
+                   mode, getattr(d, "n_samples", 0), getattr(d, "steps_per_sample", 1),
+                   getattr(d, "order", 0), int(ctl.pids[c].clamp), 0]
+            buf_requests.append((len(ints) + 10, getattr(d, "n_samples", 0)))
+            ints += row
+        # muscles: actuator id, n terms, controller indices
+        ints[10] = len(ints)                                  # I_MUS0
+        rec = ctl.recruitment
+        for mm in range(nm):
+            terms = [c for c, _ in rec._terms[mm]]
+            ints += [loop.act_ids[mm], len(terms), *(terms + [0] * nc)[:nc]]
+        # real parameters per controller
+        ints[11] = len(reals)                                 # I_PC0
+        for c in range(nc):
+            p, d = ctl.pids[c], ctl.delays[c]
+            row = [0.0] * PC_STRIDE
+            row[:9] = [ctl.r[c], p.Kp, p.Ki, p.Kd, p._beta, p.dt, p.ie0, p.x_dir,
+                       getattr(d, "_beta", 0.0)]
+            if isinstance(d, PadeDelay):
+                n = d.order
+                row[9] = d._D
+                for i in range(n):
+                    for j in range(n):
+                        row[10 + 4 * i + j] = d._A[i][j]
+                    row[26 + i] = d._B[i]
+                    row[30 + i] = d._C[i]
+                    row[34 + i] = d._xss[i]
+            reals += row
+        # per muscle: weights[nc], offset, cc, lo, hi, passive activation
+        ints[8] = nc + 5                                      # I_MSTRIDE
+        ints[12] = len(reals)                                 # I_PM0
+        act = ctl.activation_block
+        lcm = isinstance(act, LcmActivation)
+        for mm in range(nm):
+            reals += list(rec.weights[mm]) + [rec._offset[mm],
+                                              act.cc[mm] if lcm else 0.0,
+                                              act._lo[mm] if lcm else 0.0,
+                                              act._hi[mm] if lcm else 0.0,
+                                              ctl._passive_act[mm]]
+        ints[13] = len(reals)                                 # I_PA0
+        reals += [act._ke, act._ka, act._kd]
+        # load
+        ints[14] = len(reals)                                 # I_PL0
+        ints[18] = len(ints)                                  # I_LOADI0
+        load = session.load
+        if isinstance(load, SeatFrameLoad):
+            ints[6] = 4
+            reals += [load.dt, load.pulse.start, load.pulse.end, load.pulse.accel, load.g]
+        elif isinstance(load, HandleLoad):
+            pert = load.perturbation
+            ints += [load.jid, int(load.qadr), int(load.vadr), load.bid, load.s0, load.s1]
+            if isinstance(pert, ConstrainedRotation):
+                ints[6] = 1
+                reals += [load.dt, load.end, pert.r, pert.amplitude, pert.ramp, pert.hold_until,
+                          pert.stiffness, pert.damping, pert.lever]
+            elif isinstance(pert, ForcePulse):
+                ints[6] = 2
+                reals += [load.dt, load.end, pert.start, pert.duration, pert.force_N]
+            elif isinstance(pert, Multisine):
+                ints[6] = 3
+                amps, w, phases = zip(*pert._lines)
+                reals += [load.dt, math.inf, float(len(w)), *amps, *w, *phases]
+        ints[0], ints[1] = nc, nm
+        ints[2] = 1 if lcm else 0
+        ints[3] = int(ctl.passive)
+        ints[4] = loop.calls_per_step
+        ints[5] = int(loop.native)
+        ints[7] = C_ISTRIDE
+        # state: controllers, muscles, global, then the ring buffers
+        ints[15] = 0                                          # I_SC0
+        ints[16] = nc * SC_STRIDE                             # I_SM0
+        ints[17] = ints[16] + nm * SM_STRIDE                  # I_SG0
+        n_state = ints[17] + SG_STRIDE
+        for pos, n in buf_requests:
+            ints[pos] = n_state
+            n_state += n
+        self.I = np.array(ints, dtype=np.int32)
+        self.P = np.array(reals, dtype=np.float64)
+        self.S = np.zeros(n_state, dtype=np.float64)
+        self.nc, self.nm = nc, nm
+        self.session = session
+        self.lib = library()
+        self.fn = self.lib.ahbm_control
+
+    @contextlib.contextmanager
+    def installed(self):
+        if mujoco.get_mjcb_control() is not None:
+            raise RuntimeError("another MuJoCo control callback is installed")
+        self.lib.ahbm_bind(self.I.ctypes.data, self.P.ctypes.data, self.S.ctypes.data)
+        try:
+            mujoco.set_mjcb_control(self.fn)
+            yield self
+        finally:
+            mujoco.set_mjcb_control(None)
+
+    # ---- a recorded row, laid out as the Python path's ----
+    def row(self, t: float, scenario, qvel) -> list[float]:
+        """The state part of a row after a step, equal to what the Python path records
+        inside the step: time and velocities are those from before the step."""
+        s, d, ctl = self.session, self.session.data, self.session.controller
+        S = self.S
+        sc = S[: self.nc * SC_STRIDE].reshape(self.nc, SC_STRIDE).tolist()
+        if self.session.loop.native:
+            live = self._live(self.session.loop.read_live_points(d), sc)
+        else:
+            live = [r[SC_Y] for r in sc]
+        sig = []
+        for c, r in enumerate(sc):
+            sig += (live[c], r[SC_YD], ctl.r[c], r[SC_E], r[SC_IE], r[SC_DE], r[SC_U])
+        ms = self.muscle_state()
+        um, ne = ms[:, SM_UM].tolist(), ms[:, SM_NE].tolist()
+        act = list(ctl._passive_act) if ctl.passive else ms[:, SM_OUT].tolist()
+        g = self.I[17]
+        load = s.load
+        if isinstance(load, HandleLoad):
+            load.F = float(S[g + 3])
+        elif isinstance(load, SeatFrameLoad):
+            load.a, load.seat_vx = float(S[g + 4]), float(S[g + 5])
+        return [t] + sig + um + ne + act + d.actuator_length.tolist() + scenario.state_row(s.model, d, live, qvel)
+
+    def _live(self, points, sc) -> list[float]:
+        from .angle import elbow_flexion, sagittal_inclination
+        ctl = self.session.controller
+        out = []
+        for c, idx in enumerate(ctl._point_idx):
+            pts = [points[i] for i in idx]
+            if isinstance(ctl.sensors[c], ElbowFlexionAngle):
+                out.append(elbow_flexion(*pts))
+            else:
+                out.append(sagittal_inclination(*pts) - sc[c][15])      # SC_Y0
+        return out
+
+    # ---- signals, for comparison with the Python path ----
+    def controller_state(self, c: int) -> dict:
+        s = self.S[c * SC_STRIDE:(c + 1) * SC_STRIDE]
+        return {"y": s[SC_Y], "yd": s[SC_YD], "e": s[SC_E], "ie": s[SC_IE], "de": s[SC_DE], "u": s[SC_U]}
+
+    def muscle_state(self) -> np.ndarray:
+        a = self.I[16]
+        return self.S[a:a + self.nm * SM_STRIDE].reshape(self.nm, SM_STRIDE)

@@ -1,0 +1,52 @@
+"""The compiled closed loop against the Python blocks: the same files, byte for byte."""
+import json
+
+import pytest
+
+from ahbm import scenarios
+from ahbm.config import ConfigError, load
+from ahbm.run import run
+
+FILES = ("ctrl_var", "mctrl", "mexc", "mact", "mten", "mstr", "kinematics")
+CASES = [
+    ("armanda", ["delay.mode=true"], False),
+    ("armanda", ["delay.mode=lcm"], False),
+    ("armanda", ["delay.mode=none", "activation.flavour=lcm"], False),
+    ("armanda", ["delay.mode=native", "simulation.output_every=3"], False),
+    ("armanda", ["delay.mode=pade2", "delay.sample_interval=0.0005"], False),
+    ("armanda", ["delay.mode=pade4", "perturbation.kind=force_pulse", "simulation.integrator=Euler"], False),
+    ("armanda", ["perturbation.kind=multisine", "delay.sample_interval=0.0004",
+                 "controller.elbow.Tde=0.02"], False),
+    ("armanda", [], True),
+    ("sled", ["delay.mode=true", "simulation.duration=0.7"], False),
+    ("sled", ["delay.mode=native", "activation.flavour=lcm"], False),
+    ("sled", ["delay.mode=pade1", "pulse.start=0.1", "pulse.end=0.3"], False),
+    ("sled", [], True),
+]
+
+
+@pytest.mark.parametrize("scenario,sets,passive", CASES, ids=[f"{c[0]}-{'_'.join(c[1]) or 'default'}"
+                                                              f"{'-passive' if c[2] else ''}" for c in CASES])
+def test_compiled_and_python_paths_write_identical_files(tmp_path, scenario, sets, passive):
+    base = ["simulation.duration=0.4"] if not any(s.startswith("simulation.duration") for s in sets) else []
+    out = {}
+    for engine in ("python", "compiled"):
+        cfg = load(scenario, sets=base + sets + [f"simulation.engine={engine}"])
+        res = run(scenarios.get(scenario), cfg, tmp_path / engine, passive=passive, plots=False)
+        assert json.loads((res.out / "summary.json").read_text())["engine"] == engine
+        out[engine] = res
+    for f in FILES:
+        a = (out["python"].out / f"{f}.csv").read_bytes()
+        b = (out["compiled"].out / f"{f}.csv").read_bytes()
+        assert a == b, f
+    assert out["python"].metrics == out["compiled"].metrics
+
+
+def test_auto_falls_back_to_python_where_the_compiled_loop_does_not_apply(tmp_path):
+    for sets in (["muscle.law=mat156"], ["simulation.integrator=RK4"]):
+        cfg = load("armanda", sets=["simulation.duration=0.02"] + sets)
+        res = run(scenarios.get("armanda"), cfg, tmp_path / sets[0].split("=")[1], plots=False)
+        assert json.loads((res.out / "summary.json").read_text())["engine"] == "python"
+        cfg = load("armanda", sets=["simulation.duration=0.02", "simulation.engine=compiled"] + sets)
+        with pytest.raises(ConfigError, match="simulation.engine"):
+            run(scenarios.get("armanda"), cfg, tmp_path / "x", plots=False)
