@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import pickle
 import platform
 import shutil
@@ -58,6 +59,10 @@ def versions() -> dict:
 
 
 def _check_finite(d, n: int) -> None:
+    # One sum is finite exactly when every term is (NaN and ±Inf propagate): cheap
+    # enough for every recorded step; the scan that names the culprit runs only on failure.
+    if math.isfinite(d.qpos.sum() + d.qvel.sum() + d.ctrl.sum()):
+        return
     for name in ("qpos", "qvel", "ctrl"):
         arr = getattr(d, name)
         if not np.isfinite(arr).all():
