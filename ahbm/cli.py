@@ -69,21 +69,22 @@ def _add_video_options(p: argparse.ArgumentParser) -> None:
                    help="slow-motion factor of the video: 30 fps × slowmo frames per simulated second")
 
 
+SCENARIO_HELP = {
+    "armanda": ("ARMANDA elbow perturbation (thesis §6.1, simulation 31)",
+                "ARMANDA elbow: constrained extension of the elbow, release, and the reflexive "
+                "controller bringing it back to r."),
+    "sled": ("seated 1 g sled pulse (thesis §6.2)",
+             "Seated occupant on a rigid seat: settling under gravity, then a 1 g forward seat pulse "
+             "from 0.5 s to 0.8 s; lumbar, cervical and head controllers hold the posture."),
+}
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="ahbm", description=__doc__.split("\n")[0], formatter_class=_FMT)
     parser.add_argument("--version", action="version", version=f"ahbm {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser, metavar="COMMAND")
-    p = sub.add_parser("armanda", formatter_class=_FMT,
-                       help="ARMANDA elbow perturbation (thesis §6.1, simulation 31)",
-                       description="ARMANDA elbow: constrained extension of the elbow, release, "
-                                   "and the reflexive controller bringing it back to r.")
-    _add_run_options(p, "armanda")
-    p = sub.add_parser("sled", formatter_class=_FMT,
-                       help="seated 1 g sled pulse (thesis §6.2)",
-                       description="Seated occupant on a rigid seat: settling under gravity, then a 1 g "
-                                   "forward seat pulse from 0.5 s to 0.8 s; lumbar, cervical and head "
-                                   "controllers hold the posture.")
-    _add_run_options(p, "sled")
+    for name, (short, long) in SCENARIO_HELP.items():
+        _add_run_options(sub.add_parser(name, formatter_class=_FMT, help=short, description=long), name)
     p = sub.add_parser("compare", formatter_class=_FMT,
                        help="the LCM filter against a true neural delay, in time, frequency and closed loop",
                        description="Run each scenario with delay true, lcm and none (everything else equal) "

@@ -106,17 +106,18 @@ class MuscleController:
         self.activation = self.activation_block.update(u_m)
         return self.activation
 
-    def angles_of(self, points: Sequence[Sequence[float]]) -> list[float]:
+    def angles_of(self, points: Sequence[Sequence[float]], y0: Sequence[float] | None = None) -> list[float]:
         """Each controller's angle for ``points`` (laid out as for :meth:`update`),
-        using the sensors' y0 but changing no state: the undelayed angle that the
-        native-delay mode never shows the controller, for the record."""
+        using the sensors' y0 (or the given ones) but changing no state: the
+        undelayed angle that the native-delay mode never shows the controller,
+        for the record."""
         out = []
-        for sensor, idx in zip(self.sensors, self._point_idx):
+        for c, (sensor, idx) in enumerate(zip(self.sensors, self._point_idx)):
             pts = [points[i] for i in idx]
             if isinstance(sensor, ElbowFlexionAngle):
                 out.append(elbow_flexion(*pts))
             else:
-                out.append(sagittal_inclination(*pts) - (sensor.y0 or 0.0))
+                out.append(sagittal_inclination(*pts) - ((sensor.y0 or 0.0) if y0 is None else y0[c]))
         return out
 
     # ---- what the recorder reads after each update ----

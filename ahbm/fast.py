@@ -34,7 +34,7 @@ from .perturbation import ConstrainedRotation, ForcePulse, Multisine
 SOURCE = Path(__file__).resolve().parent / "_c" / "closed_loop.c"
 # layout constants, as in closed_loop.c
 I_HEADER, C_ISTRIDE, PC_STRIDE, SC_STRIDE, SM_STRIDE, SG_STRIDE = 19, 11, 38, 18, 5, 6
-SC_IDX, SC_Y, SC_YD, SC_E, SC_IE, SC_DE, SC_U = 1, 3, 4, 10, 11, 12, 13
+SC_IDX, SC_Y, SC_YD, SC_E, SC_IE, SC_DE, SC_U, SC_Y0 = 1, 3, 4, 10, 11, 12, 13, 15
 SM_UM, SM_NE, SM_OUT = 0, 1, 4
 
 
@@ -200,7 +200,7 @@ class CompiledLoop:
         S = self.S
         sc = S[: self.nc * SC_STRIDE].reshape(self.nc, SC_STRIDE).tolist()
         if self.session.loop.native:
-            live = self._live(self.session.loop.read_live_points(d), sc)
+            live = ctl.angles_of(self.session.loop.read_live_points(d), y0=[r[SC_Y0] for r in sc])
         else:
             live = [r[SC_Y] for r in sc]
         sig = []
@@ -216,18 +216,6 @@ class CompiledLoop:
         elif isinstance(load, SeatFrameLoad):
             load.a, load.seat_vx = float(S[g + 4]), float(S[g + 5])
         return [t] + sig + um + ne + act + d.actuator_length.tolist() + scenario.state_row(s.model, d, live, qvel)
-
-    def _live(self, points, sc) -> list[float]:
-        from .angle import elbow_flexion, sagittal_inclination
-        ctl = self.session.controller
-        out = []
-        for c, idx in enumerate(ctl._point_idx):
-            pts = [points[i] for i in idx]
-            if isinstance(ctl.sensors[c], ElbowFlexionAngle):
-                out.append(elbow_flexion(*pts))
-            else:
-                out.append(sagittal_inclination(*pts) - sc[c][15])      # SC_Y0
-        return out
 
     # ---- signals, for comparison with the Python path ----
     def controller_state(self, c: int) -> dict:
