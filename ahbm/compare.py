@@ -195,7 +195,7 @@ def _frequency_jobs(scenario_names, config_file, sets) -> dict:
     for name in scenario_names:
         cfg = load(name, config_file, list(sets))
         for c, p in cfg.controllers.items():
-            T_by_model = {"true": p.Tde, "lcm": p.lcm_tau, **{f"pade{n}": p.Tde for n in (1, 2, 3, 4)}}
+            T_by_model = {"true": p.Tde, "lcm": p.lcm_T, **{f"pade{n}": p.Tde for n in (1, 2, 3, 4)}}
             jobs[(name, c)] = (T_by_model, cfg.simulation.timestep)
     return jobs
 

@@ -110,6 +110,12 @@ class ControllerParams:
     x_dir: float = _f(1.0, _unit, "x_dir, +1 facing +x, -1 facing -x")
     lcm_tau: float = _f(0.0, _nonnegative, "LCM filter time constant T [s]; 0 = Tde")
 
+    @property
+    def lcm_T(self) -> float:
+        """The LCM filter's time constant in use: lcm_tau, or T_de when lcm_tau is 0 —
+        kept as 0 in the configuration, so a later change of Tde carries over."""
+        return self.lcm_tau or self.Tde
+
 
 SECTIONS: dict[str, type] = {
     "simulation": SimulationParams,
@@ -385,13 +391,11 @@ def from_table(data: dict, extra_schemas: dict[str, type]) -> Config:
             if abs(n * ds - p.Tde) > 1e-9 * p.Tde:
                 warnings.append(f"controller.{name}.Tde: {p.Tde} s is not a whole number of "
                                 f"{ds} s samples; using {n * ds:.12g} s")
-        if p.lcm_tau == 0.0:
-            p = ControllerParams(**{**asdict(p), "lcm_tau": p.Tde})
         controllers[name] = p
 
     act: ActivationParams = sections["activation"]
     smallest = min([act.Tne, act.Tnaa, act.Tnad] + [p.Tf for p in controllers.values()]
-                   + ([p.lcm_tau for p in controllers.values() if p.lcm_tau > 0]
+                   + ([p.lcm_T for p in controllers.values() if p.lcm_T > 0]
                       if sections["delay"].mode == "lcm" else []))
     if dt > smallest:
         raise ConfigError("simulation.timestep",

@@ -48,7 +48,7 @@ class MuscleController:
         self._point_idx = [tuple(sites.index(s) for s in p.points) for p in cfg.controllers.values()]
         self.sensors = [ElbowFlexionAngle() if p.sensor == "elbow_flexion" else SagittalRegionAngle()
                         for p in cfg.controllers.values()]
-        self.delays = [make_delay(mode, p.Tde, dt, cfg.delay.sample_interval or None, p.lcm_tau)
+        self.delays = [make_delay(mode, p.Tde, dt, cfg.delay.sample_interval or None, p.lcm_T)
                        for p in cfg.controllers.values()]
         flavour = cfg.activation.flavour
         # uctrl1 limits u to [−1, 1]; the LCM limits each muscle's share instead (§7.1.2).
