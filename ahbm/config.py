@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import difflib
+import functools
 import math
 from dataclasses import asdict, dataclass, field, fields
 from importlib import resources
@@ -295,10 +296,16 @@ def scenario_names() -> list[str]:
 
 
 def default_table(scenario: str) -> dict:
-    """The packaged default configuration of ``scenario`` as a raw table."""
+    """The packaged default configuration of ``scenario`` as a raw table (a fresh copy)."""
     if scenario not in scenario_names():
         raise ConfigError("scenario", f"unknown scenario {scenario!r}{_suggest(scenario, scenario_names())}; "
                                       f"valid: {', '.join(scenario_names())}")
+    return copy.deepcopy(_parsed_default(scenario))
+
+
+@functools.lru_cache(maxsize=None)
+def _parsed_default(scenario: str) -> dict:
+    # Parsed once per process: a sweep loads the defaults for every variant.
     text = resources.files("ahbm.scenarios").joinpath(f"{scenario}.toml").read_text(encoding="utf-8")
     return tomlio.loads(text)
 
