@@ -211,7 +211,7 @@ def _step_compiled(s: Session, fast, rec, scenario, every: int, stop, progress) 
                              f"from t = {t_before:.6g} s")
         if row is not None:
             rec.append(row + after_row(model, data))
-        _check_finite(data, s.n)
+            _check_finite(data, s.n)         # MuJoCo's warning above catches the rest between rows
         if progress is not None and s.n >= next_progress:
             progress(s.n, n_end)
             next_progress += 2000
