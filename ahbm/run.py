@@ -38,6 +38,24 @@ class Divergence(RuntimeError):
     pass
 
 
+_BAD = (("qacc", mujoco.mjtWarning.mjWARN_BADQACC), ("qpos", mujoco.mjtWarning.mjWARN_BADQPOS),
+        ("qvel", mujoco.mjtWarning.mjWARN_BADQVEL))
+
+
+class _Watch:
+    """MuJoCo's own bad-state warnings: it resets the state and carries on, so a
+    diverged run would otherwise go on from qpos0 with finite, meaningless numbers."""
+
+    def __init__(self, d) -> None:
+        self.stats = [(name, d.warning[w]) for name, w in _BAD]
+
+    def bad(self) -> str | None:
+        for name, st in self.stats:
+            if st.number:
+                return name
+        return None
+
+
 @dataclass
 class RunResult:
     out: Path
@@ -155,14 +173,15 @@ def _step_python(s: Session, rec, pending, scenario, ck_steps, rd, stop, progres
     """Step with the Python closed loop as MuJoCo's control callback; a row per recorded advance."""
     model, data = s.model, s.data
     after_row = scenario.after_step_row
-    badqacc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+    watch = _Watch(data)
     for n in range(s.n, s.n_steps):
         t_before = data.time
         mujoco.mj_step(model, data)
         s.n = n + 1
-        if badqacc.number:
+        bad = watch.bad()
+        if bad:
             # MuJoCo has already reset the state; report the step that failed.
-            raise Divergence(f"qacc not finite (MuJoCo's bad-acceleration warning) in the step "
+            raise Divergence(f"{bad} not finite or huge (MuJoCo's warning) in the step "
                              f"from t = {t_before:.6g} s (step {n})")
         if pending:
             rec.append(pending.pop() + after_row(model, data))
@@ -188,7 +207,7 @@ def _step_compiled(s: Session, fast, rec, scenario, every: int, stop, progress) 
     ``output_every`` steps late; with the default of 1, on the step)."""
     model, data = s.model, s.data
     after_row = scenario.after_step_row
-    badqacc = data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+    watch = _Watch(data)
     n_end = s.n_steps
     next_progress = 0
     while s.n < n_end:
@@ -205,9 +224,10 @@ def _step_compiled(s: Session, fast, rec, scenario, every: int, stop, progress) 
             row = fast.row(t_before, scenario, qvel)
         s.counter += k
         s.n += k
-        if badqacc.number:
+        bad = watch.bad()
+        if bad:
             where = f"step {n0}" if k == 1 else f"steps {n0}–{n0 + k - 1}"
-            raise Divergence(f"qacc not finite (MuJoCo's bad-acceleration warning) in {where}, "
+            raise Divergence(f"{bad} not finite or huge (MuJoCo's warning) in {where}, "
                              f"from t = {t_before:.6g} s")
         if row is not None:
             rec.append(row + after_row(model, data))
