@@ -175,7 +175,7 @@ def cmd_config(args) -> int:
 
 def cmd_scenario(args) -> int:
     from . import scenarios
-    from .run import default_out, print_report, run
+    from .run import default_out, run
 
     name = args.command
     cfg = load(name, args.config, _flag_sets(args))

@@ -24,7 +24,7 @@ from . import frequency, identification, plots, scenarios
 from .activation import LcmActivation, Uctrl1Activation
 from .config import load
 from .metrics import response_metrics
-from .output import OutputError, RunDir, check_out_dir
+from .output import RunDir, check_out_dir
 
 DEFAULT_MODES = ("true", "lcm", "none")
 STABILITY_MODES = ("true", "lcm", "pade2")
@@ -143,7 +143,6 @@ def compare(scenario_names: list[str], out: Path, config_file=None, sets=(), for
             load(name, config_file, list(sets) + [f"delay.mode={mode}"])
     workers = workers or os.cpu_count() or 1
     rd = RunDir(out)
-    t_start = time.perf_counter()
     try:
         with _pool(workers) as pool:
             futs = {}
@@ -174,9 +173,7 @@ def compare(scenario_names: list[str], out: Path, config_file=None, sets=(), for
             stab_res = {m: f.result() for m, f in stab.items()}
             if stab_res:
                 progress("  stability bisections done")
-        summary = _analyse(rd.tmp, scenario_names, modes, results, freq, freq_jobs, adm_res, stab_res,
-                           config_file, sets)
-        summary["wall_time_s"] = round(time.perf_counter() - t_start, 1)
+        _analyse(rd.tmp, scenario_names, modes, results, freq, freq_jobs, adm_res, stab_res, config_file, sets)
         final = rd.commit()
     except BaseException:
         rd.abandon()
@@ -206,7 +203,7 @@ def _groups(cfg: dict, controller: str):
     return flex, ext
 
 
-def _analyse(root: Path, names, modes, results, freq, freq_jobs, adm, stab, config_file, sets) -> dict:
+def _analyse(root: Path, names, modes, results, freq, freq_jobs, adm, stab, config_file, sets) -> None:
     rows = []
     for name in names:
         sc = scenarios.get(name)
@@ -272,11 +269,8 @@ def _analyse(root: Path, names, modes, results, freq, freq_jobs, adm, stab, conf
     adm_summary = {}
     if adm:
         adm_summary = _admittance(root / "armanda", adm, modes, config_file, sets)
-    summary = {"rows": rows, "stability": stab, "times": times, "admittance": adm_summary, "freq": freq,
-               "freq_jobs": freq_jobs, "first_freq": first}
     (root / "compare.md").write_text(_report(names, modes, rows, stab, times, adm_summary, freq, freq_jobs,
                                              results), encoding="utf-8")
-    return summary
 
 
 def _overlays(d: Path, name: str, modes, results, cfg0) -> None:

@@ -79,7 +79,7 @@ def build_model(cfg: Config, delay_mode: str | None = None, edit=None) -> mujoco
         # y is a memoryless function of the points, so delaying them delays y exactly.
         ds = cfg.sample_interval
         for cname, p in cfg.controllers.items():
-            n = native_samples(p.Tde, cfg.simulation.timestep, ds)
+            n = samples_for(p.Tde, ds) if p.Tde > 0 else 0
             for s in p.points:
                 sen = spec.add_sensor()
                 sen.name = f"ahbm_delay.{cname}.{s}"
@@ -107,10 +107,6 @@ def build_model(cfg: Config, delay_mode: str | None = None, edit=None) -> mujoco
         model.actuator_gaintype[:] = mujoco.mjtGain.mjGAIN_USER
         model.actuator_biastype[:] = mujoco.mjtBias.mjBIAS_USER
     return model
-
-
-def native_samples(Tde: float, dt: float, ds: float) -> int:
-    return samples_for(Tde, ds) if Tde > 0 else 0
 
 
 class Mat156Muscles:

@@ -34,7 +34,7 @@ from .perturbation import ConstrainedRotation, ForcePulse, Multisine
 SOURCE = Path(__file__).resolve().parent / "_c" / "closed_loop.c"
 # layout constants, as in closed_loop.c
 I_HEADER, C_ISTRIDE, PC_STRIDE, SC_STRIDE, SM_STRIDE, SG_STRIDE = 19, 11, 38, 18, 5, 6
-SC_IDX, SC_Y, SC_YD, SC_E, SC_IE, SC_DE, SC_U, SC_Y0 = 1, 3, 4, 10, 11, 12, 13, 15
+SC_Y, SC_YD, SC_E, SC_IE, SC_DE, SC_U, SC_Y0 = 3, 4, 10, 11, 12, 13, 15
 SM_UM, SM_NE, SM_OUT = 0, 1, 4
 
 
@@ -76,13 +76,12 @@ class CompiledLoop:
     """The compiled counterpart of :class:`ahbm.coupling.ClosedLoop` for one Session."""
 
     def __init__(self, session) -> None:
-        ctl, loop, m = session.controller, session.loop, session.model
+        ctl, loop = session.controller, session.loop
         if loop.muscles is not None:
             raise CompileError("the compiled loop does not cover the mat156 muscle law")
         nc, nm = len(ctl.controller_names), len(ctl.muscle_names)
         ints = [0] * I_HEADER
         reals: list[float] = []
-        sizes = {}
         # controllers
         ints[9] = len(ints)                                   # I_CTRL0
         pts_all = loop._sensor_adr if loop.native else None
@@ -216,11 +215,6 @@ class CompiledLoop:
         elif isinstance(load, SeatFrameLoad):
             load.a, load.seat_vx = float(S[g + 4]), float(S[g + 5])
         return [t] + sig + um + ne + act + d.actuator_length.tolist() + scenario.state_row(s.model, d, live, qvel)
-
-    # ---- signals, for comparison with the Python path ----
-    def controller_state(self, c: int) -> dict:
-        s = self.S[c * SC_STRIDE:(c + 1) * SC_STRIDE]
-        return {"y": s[SC_Y], "yd": s[SC_YD], "e": s[SC_E], "ie": s[SC_IE], "de": s[SC_DE], "u": s[SC_U]}
 
     def muscle_state(self) -> np.ndarray:
         a = self.I[16]

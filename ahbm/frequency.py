@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .delay import LcmFilterDelay, NoDelay, PadeDelay, TrueDelay, pade_coefficients
+from .delay import make_delay, pade_coefficients
 
 MODELS = ("true", "lcm", "pade1", "pade2", "pade3", "pade4")
 
@@ -34,18 +34,6 @@ def analytic_response(model: str, T: float, freqs) -> np.ndarray:
     if model.startswith("pade"):
         num, den = pade_coefficients(int(model[4:]), T)
         return np.polyval(num, s) / np.polyval(den, s)
-    raise ValueError(f"unknown delay model {model!r}")
-
-
-def make_block(model: str, T: float, dt: float):
-    if model == "true":
-        return TrueDelay(T, dt)
-    if model == "lcm":
-        return LcmFilterDelay(T, dt)
-    if model == "none":
-        return NoDelay()
-    if model.startswith("pade"):
-        return PadeDelay(int(model[4:]), T, dt)
     raise ValueError(f"unknown delay model {model!r}")
 
 
@@ -94,7 +82,7 @@ def response_table(T_by_model: dict[str, float], freqs, dt: float, simulate: boo
         cols[f"{model}_phase_deg"] = np.degrees(np.unwrap(np.angle(H)))
         cols[f"{model}_delay_s"] = phase_delay(H, freqs)
         if simulate:
-            Hs = simulated_response(make_block(model, T, dt), freqs, dt)
+            Hs = simulated_response(make_delay(model, T, dt, lcm_tau=T), freqs, dt)
             cols[f"{model}_gain_sim"] = np.abs(Hs)
             cols[f"{model}_phase_deg_sim"] = np.degrees(np.unwrap(np.angle(Hs)))
             cols[f"{model}_rel_error"] = np.abs(Hs - H) / np.abs(H)

@@ -154,7 +154,8 @@ def sweep(spec_path: Path, out: Path, workers: int | None = None, scheduler: str
     if out.exists() and not resume:
         raise OutputError(f"{out} exists; use --resume to continue that sweep")
     out.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(spec_path, out / "sweep.toml") if not (out / "sweep.toml").exists() else None
+    if not (out / "sweep.toml").exists():
+        shutil.copyfile(spec_path, out / "sweep.toml")
     vs = variants(spec)
     keys = list(spec["vary"])
     results_path = out / "results.csv"

@@ -10,8 +10,6 @@ from __future__ import annotations
 import os
 import time
 
-import mujoco
-
 from .output import OutputError
 
 RESTART_KEY = ord("P")

@@ -9,7 +9,7 @@ from scipy import signal
 from ahbm import frequency as fr
 from ahbm import identification as ident
 from ahbm.compare import activation_step, compare, time_to_63
-from ahbm.delay import TrueDelay
+from ahbm.delay import TrueDelay, make_delay
 from ahbm.perturbation import Multisine
 
 DT = 1e-4
@@ -19,14 +19,14 @@ def test_lcm_thesis_numbers_analytic_and_simulated():
     T = 0.034
     assert abs(fr.analytic_response("lcm", T, [8.0])[0]) == pytest.approx(0.505, abs=0.005)
     assert fr.minus_3db_frequency("lcm", T) == pytest.approx(4.68, abs=0.05)
-    H = fr.simulated_response(fr.make_block("lcm", T, DT), [4.68, 8.0], DT)
+    H = fr.simulated_response(make_delay("lcm", T, DT), [4.68, 8.0], DT)
     assert abs(H[1]) == pytest.approx(0.505, abs=0.005)
     assert 20 * math.log10(abs(H[0])) == pytest.approx(-3.0, abs=0.05)
 
 
 def test_true_delay_unit_gain_and_constant_phase_delay():
     f = fr.log_grid(n=60)
-    H = fr.simulated_response(fr.make_block("true", 0.025, DT), f, DT)
+    H = fr.simulated_response(make_delay("true", 0.025, DT), f, DT)
     np.testing.assert_allclose(np.abs(H), 1.0, atol=1e-9)
     np.testing.assert_allclose(fr.phase_delay(H, f), 0.025, rtol=1e-6)
     np.testing.assert_allclose(fr.phase_delay(fr.analytic_response("true", 0.025, f), f), 0.025, rtol=1e-12)
