@@ -108,22 +108,25 @@ def test_calibrate_evaluates_each_generation_as_one_group_of_the_fan_out(tmp_pat
     from test_nbdl import _spec, _write_series
     from ahbm.tools import calibrate as C
     groups = []
-    real = many.run_many
+    real = many.FanOut.run
+    fans = set()
 
-    def spy(jobs, **kw):
+    def spy(self, jobs, *a, **kw):
         groups.append([j.why_not_batched() for j in jobs])
-        return real(jobs, **kw)
+        fans.add(id(self))
+        return real(self, jobs, *a, **kw)
 
     def rating(spec, series, sets):       # a cheap objective of the candidate's values: no physics
         v = C._values(spec, sets)
         r = 1.0 - (v["controller.cervical.Kp"] - 2.0) ** 2 / 10 - (v["controller.head.Kp"] - 1.0) ** 2 / 10
         return {"mean_R": r, "per_target": {"head-rotation": r}, "steps": 7, "cpu_sim_s": 1e-3, "cpu_s": 1e-3}
-    monkeypatch.setattr(many, "run_many", spy)
+    monkeypatch.setattr(many.FanOut, "run", spy)
     monkeypatch.setattr(C, "evaluate", rating)
     monkeypatch.setattr(C, "WORKERS", 1)            # in this process: the patched objective is seen
     spec = C.load_spec(_spec(tmp_path, _write_series(tmp_path), generations=3))
     res = C.calibrate(spec, tmp_path / "out")
     assert [len(g) for g in groups] == [2, 2, 2, 2, 2]            # checks, 3 generations of popsize 2, checks
+    assert len(fans) == 1                                         # one fan-out for the whole search
     why = groups[1][0]
     assert why is not None and all(w == why for g in groups for w in g)
     assert "load" in why or "batch variants" in why               # the compiled loop's reason, today
@@ -164,3 +167,46 @@ def test_the_comparisons_runs_go_through_the_fan_out():
     assert s0 == s1 == "ok" and m0 == m1 == ""
     cols, kin = t0["kinematics"]
     assert cols == t1["kinematics"][0] and kin.shape == t1["kinematics"][1].shape and len(kin) > 10
+
+
+def whose(tag: str) -> Outcome:
+    """A module-level task: which process ran it."""
+    import os
+    return Outcome("ok", tag, {}, 0, extra={"pid": os.getpid()})
+
+
+def test_a_fan_out_keeps_its_worker_processes_for_every_group_and_call():
+    """Many groups through one FanOut (a calibration's generations): the same worker processes
+    run them all; a plain call runs on them too; nothing runs in this process."""
+    import os
+    sc = scenarios.get("armanda")
+    with many.FanOut(workers=2) as fan:
+        groups = [fan.run([Job(sc, None, whose, (f"{g}.{k}",)) for k in range(4)]) for g in range(3)]
+        called = fan.call(whose, "call").result()
+    assert [[o.message for o in g] for g in groups] == [[f"{g}.{k}" for k in range(4)] for g in range(3)]
+    pids = {o.extra["pid"] for g in groups for o in g} | {called.extra["pid"]}
+    assert os.getpid() not in pids and 1 <= len(pids) <= 2
+    assert {o.engine for g in groups for o in g} == {"pool"}
+
+
+def test_submitted_jobs_run_while_this_process_works_and_come_back_in_order():
+    """submit() starts the pool's share at once; result() steps the batched share here and
+    collects the rest: a comparison's analysis runs go on while it bisects."""
+    jobs = _jobs([SHORT + ["simulation.engine=python"], SHORT, SHORT + ["simulation.engine=python",
+                                                                         "controller.elbow.Kp=0.4"]])
+    with many.FanOut(workers=2) as fan:
+        pending = fan.submit(jobs)
+        assert len(pending.futures) == 2 and not any(o for o in pending.out)    # nothing collected yet
+        here = fan.run(_jobs([SHORT]))                                          # this process works meanwhile
+        outs = pending.result()
+    assert [o.engine for o in outs] == ["pool", "batch", "pool"] and here[0].engine == "batch"
+    assert outs[0].scalar_metrics == outs[1].scalar_metrics == here[0].scalar_metrics
+    assert outs[2].scalar_metrics != outs[0].scalar_metrics
+
+
+def test_one_job_left_to_run_alone_stays_in_this_process():
+    """No pool is started for a single job (its spawn would cost more than the job)."""
+    sc = scenarios.get("armanda")
+    import os
+    outs = run_many([Job(sc, None, whose, ("only",))], workers=2)
+    assert outs[0].engine == "local" and outs[0].extra["pid"] == os.getpid()

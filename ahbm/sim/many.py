@@ -14,8 +14,14 @@ group of jobs:
   its jobs on to run alone, where each reports its own error;
 * ``pool``: every other job runs alone (the job's ``task``) in a local ``spawn`` process pool
   of ``workers`` processes (`ahbm.interrupts.pool`: a signal stops the workers at
-  once); ``workers = 1`` runs them one after another in this process;
+  once); ``workers = 1``, or a single such job while no pool has started, runs them one
+  after another in this process;
 * ``dask``: with a Dask ``client`` every job runs alone on that cluster.
+
+[`run_many`][ahbm.sim.many.run_many] is one [`FanOut`][ahbm.sim.many.FanOut] for one
+group of jobs; a caller with many groups (a calibration's generations), or with work to do
+while its jobs run (a comparison bisecting while its analysis runs go on), keeps one
+``FanOut`` open, so its worker processes start once.
 
 Progress goes to an [`ahbm.progress.Progress`][ahbm.progress.Progress] (one unit per job; a
 batch's jobs count together when the batch ends, so the rate is the batch's); a stopping
@@ -23,6 +29,7 @@ signal ends the fan-out with `ahbm.interrupts.Stop` after the job in hand.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from dataclasses import dataclass, field
@@ -31,7 +38,7 @@ from typing import Any, Callable
 
 from ahbm import interrupts
 
-__all__ = ["Outcome", "Job", "why_not_batched", "run_many", "BATCH", "STATUS_EXIT"]
+__all__ = ["Outcome", "Job", "why_not_batched", "run_many", "FanOut", "Pending", "BATCH", "STATUS_EXIT"]
 
 BATCH = 512        # jobs stepped together at most (memory: their models, data and rows)
 
@@ -114,38 +121,144 @@ def why_not_batched(cfg) -> str | None:
 def run_many(jobs: list[Job], workers: int | None = None, client=None, nthread: int | None = None,
              progress=None, on_result: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
     """Every job's [`Outcome`][ahbm.sim.many.Outcome], in the jobs' order (see the module's docstring for the
-    engines).  ``workers``: local processes for the jobs run alone (default: all cores;
-    1: this process); ``nthread``: the batch's threads (default: ``workers``); ``client``:
-    a Dask client (every job then runs there); ``progress``: an object with ``update(n)``;
+    engines): one [`FanOut`][ahbm.sim.many.FanOut] for these jobs alone.  ``workers``: local
+    processes for the jobs run alone (default: all cores; 1: this process); ``nthread``: the
+    batch's threads (default: ``workers``); ``client``: a Dask client (every job then runs
+    there; closed at the end); ``progress``: an object with ``update(n)``;
     ``on_result(i, outcome)`` is called as each outcome arrives (a sweep keeps it at once)."""
-    out: list[Outcome | None] = [None] * len(jobs)
+    with FanOut(workers, client, nthread) as fan:
+        return fan.run(jobs, progress, on_result)
 
-    def done(i: int, o: Outcome, tick: bool = True) -> None:
-        out[i] = o
-        if on_result is not None:
-            on_result(i, o)
-        if tick and progress is not None:
-            progress.update(1)
+
+class FanOut:
+    """The fan-out's workers, kept for the life of the block: a caller that runs many groups
+    of jobs (a calibration's generations) or other work beside them (a comparison's
+    frequency tables) starts its processes once.
+
+    ``run(jobs)`` steps the batched jobs in this process and the others on the pool, and
+    returns their outcomes; ``submit(jobs)`` starts the pool's share at once and returns a
+    [`Pending`][ahbm.sim.many.Pending] whose ``result()`` steps the batched share and
+    collects the rest, so this process can work in between; ``call(fn, *args)`` runs one
+    plain task on the same pool (a future).  The pool (``spawn``, ``workers`` processes;
+    `ahbm.interrupts.pool`: a signal kills them at once) starts with the first job that
+    needs it; with ``workers = 1`` nothing leaves this process.  With a Dask ``client``
+    every job and call goes there, and the client is closed with the block."""
+
+    def __init__(self, workers: int | None = None, client=None, nthread: int | None = None):
+        cores = os.cpu_count() or 1
+        self.workers, self.client = max(int(workers or cores), 1), client
+        self.nthread = nthread or workers or cores
+        self._stack = contextlib.ExitStack()
+        self._pool = None
+
+    def __enter__(self) -> "FanOut":
+        if self.client is not None:
+            self._stack.enter_context(self.client)
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        return self._stack.__exit__(*exc)
+
+    def pool(self, wanted: int | None = None):
+        """The process pool, or None where jobs stay in this process: none with a cluster or
+        ``workers = 1``, nor (while none has started) for fewer than two ``wanted`` jobs.
+        It starts with ``min(workers, wanted)`` processes and is kept to the block's end."""
+        if self.client is not None or self.workers == 1:
+            return None
+        if self._pool is None:
+            if wanted is not None and wanted < 2:
+                return None
+            n = self.workers if wanted is None else min(self.workers, wanted)
+            self._pool = self._stack.enter_context(interrupts.pool(n))
+        return self._pool
+
+    def call(self, fn: Callable, *args):
+        """``fn(*args)`` on the pool (or the cluster) as a future; in this process, at once,
+        with ``workers = 1``."""
+        import concurrent.futures as cf
+        if self.client is not None:
+            return self.client.submit(fn, *args, pure=False)
+        ex = self.pool()
+        if ex is not None:
+            return ex.submit(fn, *args)
+        fut = cf.Future()
+        fut.set_result(fn(*args))
+        return fut
+
+    def submit(self, jobs: list[Job], progress=None,
+               on_result: Callable[[int, Outcome], None] | None = None) -> "Pending":
+        """Start the jobs that leave this process; the rest run at ``result()``."""
+        return Pending(self, jobs, progress, on_result)
+
+    def run(self, jobs: list[Job], progress=None,
+            on_result: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
+        """Every job's outcome, in the jobs' order."""
+        return self.submit(jobs, progress, on_result).result()
+
+
+class Pending:
+    """Jobs handed to a [`FanOut`][ahbm.sim.many.FanOut]: those that leave this process are
+    already running; ``result()`` steps the batched ones here, runs any others that stay
+    here, and returns every outcome in the jobs' order (``on_result`` as each arrives)."""
+
+    def __init__(self, fan: FanOut, jobs: list[Job], progress, on_result):
+        self.fan, self.jobs, self.progress, self.on_result = fan, jobs, progress, on_result
+        self.out: list[Outcome | None] = [None] * len(jobs)
+        if fan.client is not None:
+            self.batched, rest = {}, list(range(len(jobs)))
+        else:
+            self.batched, rest = _by_batch(jobs)
+        away = fan.client is not None or fan.pool(len(rest)) is not None
+        self.futures = {fan.call(jobs[i].task, *jobs[i].args): i for i in rest} if away else {}
+        self.local = [] if away else rest
+
+    def done(self, i: int, o: Outcome, tick: bool = True) -> None:
+        self.out[i] = o
+        if self.on_result is not None:
+            self.on_result(i, o)
+        if tick and self.progress is not None:
+            self.progress.update(1)
+
+    def result(self) -> list[Outcome]:
+        later = _batched(self.jobs, self.batched, self.fan.nthread, self.done, self.progress)
+        if later and self.fan.pool(len(later)) is not None:      # a batch that could not be built
+            self.futures.update({self.fan.call(self.jobs[i].task, *self.jobs[i].args): i for i in later})
+        else:
+            self.local = sorted(self.local + later)
+        _alone(self.jobs, self.local, self.done)
+        engine = "dask" if self.fan.client is not None else "pool"
+        for fut in _completed(self.futures, self.fan.client):
+            o = fut.result()
+            o.engine = engine
+            self.done(self.futures[fut], o)
+            interrupts.check()
+        return self.out
+
+
+def _completed(futures: dict, client):
+    """The futures as each completes (Dask's own iterator for a cluster's)."""
     if client is not None:
-        _on_dask(jobs, range(len(jobs)), client, done)
-        return out
-    cores = os.cpu_count() or 1
-    rest = _batched(jobs, nthread or workers or cores, done, progress)
-    if rest:
-        n = min(workers or cores, len(rest))
-        (_alone if n == 1 else _on_pool)(jobs, rest, n, done)
-    return out
+        from distributed import as_completed
+        return as_completed(list(futures))
+    import concurrent.futures as cf
+    return cf.as_completed(futures)
 
 
-def _batched(jobs: list[Job], nthread: int, done, progress) -> list[int]:
-    """Step the jobs the batch covers, one batch per scenario name (at most `BATCH` jobs);
-    return the indices of the others (and of those whose batch could not be built)."""
+def _by_batch(jobs: list[Job]) -> tuple[dict, list[int]]:
+    """({scenario name: indices of the jobs the batch covers}, indices of the others)."""
     rest, groups = [], {}
     for i, job in enumerate(jobs):
         if job.why_not_batched() is None:
             groups.setdefault(getattr(job.scenario, "name", id(job.scenario)), []).append(i)
         else:
             rest.append(i)
+    return groups, rest
+
+
+def _batched(jobs: list[Job], groups: dict, nthread: int, done, progress) -> list[int]:
+    """Step each group of jobs the batch covers (one batch per scenario name, at most `BATCH`
+    jobs); return the indices of those whose batch could not be built."""
+    rest: list[int] = []
     if not groups:
         return rest
     from ahbm.config import ConfigError
@@ -175,31 +288,10 @@ def _batched(jobs: list[Job], nthread: int, done, progress) -> list[int]:
     return sorted(rest)
 
 
-def _alone(jobs: list[Job], idx: list[int], n: int, done) -> None:
+def _alone(jobs: list[Job], idx: list[int], done) -> None:
     """One after another in this process (a run stopped by a signal: the fan-out stops)."""
     for i in idx:
         o = jobs[i].task(*jobs[i].args)
         o.engine = "local"
         done(i, o)
         interrupts.check()
-
-
-def _on_pool(jobs: list[Job], idx: list[int], n: int, done) -> None:
-    import concurrent.futures as cf
-    with interrupts.pool(n) as pool:      # Ctrl-C, SIGTERM: no worker outlives the fan-out
-        futs = {pool.submit(jobs[i].task, *jobs[i].args): i for i in idx}
-        for fut in cf.as_completed(futs):
-            o = fut.result()
-            o.engine = "pool"
-            done(futs[fut], o)
-            interrupts.check()
-
-
-def _on_dask(jobs: list[Job], idx, client, done) -> None:
-    from distributed import as_completed
-    with client:
-        futs = {client.submit(jobs[i].task, *jobs[i].args, pure=False): i for i in idx}
-        for fut in as_completed(futs):
-            o = fut.result()
-            o.engine = "dask"
-            done(futs[fut], o)

@@ -15,7 +15,7 @@ file ``state.json`` is the history of every candidate and its objective (data, n
 pickle), and a killed run started again replays that history through a fresh CMA-ES (which
 asks for exactly the stored candidates — checked) and goes on from the first candidate not
 evaluated.  The candidates of one generation are one group of the fan-out
-(:func:`ahbm.sim.many.run_many`): stepped together on ``mujoco.batch`` where
+(:class:`ahbm.sim.many.FanOut`, one for the whole search, so its worker processes start once): stepped together on ``mujoco.batch`` where
 :func:`why_not_batched` says the batch covers them, else each evaluated alone in a
 pool of `WORKERS` processes — which is where they run while the bench's tests are not batch
 variants (the tests' settle-then-sample protocol is not yet a batch variant's); alone, each
@@ -35,7 +35,7 @@ import numpy as np
 
 from ahbm import tomlio
 from ahbm.analyses.validation import series as S
-from ahbm.sim.many import Outcome
+from ahbm.sim.many import FanOut, Outcome
 from ahbm.util import atomic_write
 
 __all__ = ["SpecError", "Parameter", "Spec", "load_spec", "calibrate"]
@@ -213,17 +213,17 @@ def why_not_batched(spec: Spec, cfg) -> str | None:
             "each candidate runs alone, on the compiled loop")
 
 
-def _evaluations(spec: Spec, which: list[str], sets: list[list[str]], progress, on_result) -> dict:
-    """Evaluate ``sets[j]`` on series ``which[j]``, every j, as one group of the fan-out;
+def _evaluations(fan, spec: Spec, which: list[str], sets: list[list[str]], progress, on_result) -> dict:
+    """Evaluate ``sets[j]`` on series ``which[j]``, every j, as one group of the fan-out ``fan``;
     ``on_result(j, outcome)`` as each arrives.  Returns the group's wall time, engines and count."""
     from ahbm.sim import experiments as ex
-    from ahbm.sim.many import Job, run_many
+    from ahbm.sim.many import Job
     bench = ex.T1DrivenNeck(spec.calibration.gravity)
     cfgs = [S.variant_config(spec.calibration, spec.method, x) for x in sets]
     why = why_not_batched(spec, cfgs[0]) if cfgs else None      # the candidates differ in values only
     jobs = [Job(bench, c, evaluate_alone, (spec, w, x), not_batched=why) for c, w, x in zip(cfgs, which, sets)]
     t0 = time.perf_counter()
-    outs = run_many(jobs, workers=WORKERS, progress=progress, on_result=on_result)
+    outs = fan.run(jobs, progress, on_result)
     return {"wall_s": time.perf_counter() - t0, "n": len(jobs), "engines": sorted({o.engine for o in outs}),
             "why_not_batched": why}
 
@@ -270,7 +270,7 @@ def _save(out: Path, st: dict) -> None:
     atomic_write(out / "state.json", json.dumps(st, indent=1, allow_nan=False) + "\n")
 
 
-def _checks(spec, out, st, which: dict, progress, groups: list) -> None:
+def _checks(fan, spec, out, st, which: dict, progress, groups: list) -> None:
     """Before/after evaluations kept in the state (a resumed run does not repeat them):
     ``which`` maps a check's name to (series ``calibration``/``held_out``, sets)."""
     todo = [k for k in which if k not in st["checks"]]
@@ -280,10 +280,10 @@ def _checks(spec, out, st, which: dict, progress, groups: list) -> None:
     def keep(j, o):
         st["checks"][todo[j]] = _record(o)
         _save(out, st)
-    groups.append(_evaluations(spec, [which[k][0] for k in todo], [which[k][1] for k in todo], progress, keep))
+    groups.append(_evaluations(fan, spec, [which[k][0] for k in todo], [which[k][1] for k in todo], progress, keep))
 
 
-def _search(spec: Spec, out: Path, st: dict, progress, groups: list) -> None:
+def _search(fan, spec: Spec, out: Path, st: dict, progress, groups: list) -> None:
     """CMA-ES, one generation at a time; each generation's new candidates one group of the
     fan-out, kept in the state in the candidates' order (a resumed run replays them)."""
     import cma
@@ -307,7 +307,7 @@ def _search(spec: Spec, out: Path, st: dict, progress, groups: list) -> None:
                              "objective": 1.0 - e["mean_R"], **e})
                 _save(out, st)
         if new:
-            groups.append(_evaluations(spec, ["calibration"] * len(new), [_sets(spec, X[j]) for j in new],
+            groups.append(_evaluations(fan, spec, ["calibration"] * len(new), [_sets(spec, X[j]) for j in new],
                                        progress, keep))
         es.tell(X, [done[k0 + j]["objective"] for j in range(len(X))])
 
@@ -338,14 +338,15 @@ def calibrate(spec: Spec, out: Path, progress_cls=None) -> dict:
     done0 = len(st["evaluations"]) + len(st["checks"])
     wall = time.perf_counter()
     groups: list = []          # each group of the fan-out this session: its wall time, engines, count
-    with (progress_cls or Progress)(total, "calibrate", unit="eval", initial=done0) as prog:
+    # one fan-out for the whole search: its worker processes start once, not once a generation
+    with FanOut(WORKERS) as fan, (progress_cls or Progress)(total, "calibrate", unit="eval", initial=done0) as prog:
         nominal = _sets(spec, _x0(spec))
-        _checks(spec, out, st, {"before_calibration": ("calibration", nominal),
-                                "before_held_out": ("held_out", nominal)}, prog, groups)
-        _search(spec, out, st, prog, groups)
+        _checks(fan, spec, out, st, {"before_calibration": ("calibration", nominal),
+                                     "before_held_out": ("held_out", nominal)}, prog, groups)
+        _search(fan, spec, out, st, prog, groups)
         best = min(st["evaluations"], key=lambda e: (e["objective"], st["evaluations"].index(e)))
-        _checks(spec, out, st, {"after_calibration": ("calibration", best["sets"]),
-                                "after_held_out": ("held_out", best["sets"])}, prog, groups)
+        _checks(fan, spec, out, st, {"after_calibration": ("calibration", best["sets"]),
+                                     "after_held_out": ("held_out", best["sets"])}, prog, groups)
     summary = _summary(spec, st, best)
     timing = _timing(spec, st, time.perf_counter() - wall, groups)
     _write(spec, out, summary, st, timing)

@@ -1,6 +1,7 @@
-"""The runs of ``ahbm compare``: the analysis runs in a process pool, the stability
-searches and the admittance runs through the fan-out (:func:`ahbm.sim.many.run_many`: as
-variants of one batched closed loop in this process), the timed runs one after another.
+"""The runs of ``ahbm compare``, through the one fan-out (:mod:`ahbm.sim.many`): the
+analysis runs and the frequency tables on its worker processes while this process steps
+the stability searches and the admittance runs (as variants of one batched closed loop),
+then the timed runs one after another.
 
 Per scenario and preset, each method (``uctrl1``, ``lcm``) runs with the preset's
 delay and without one (§6.1: "two simulations were made, one in which modelling
@@ -80,13 +81,19 @@ def load_label(scenario: str, preset: str, label: str, config_file=None, sets=()
 # ---- work that runs in worker processes -------------------------------------
 
 def run_task(scenario: str, preset: str | None, label: str, config_file, sets, out: str,
-             plots_on: bool = True) -> dict:
+             plots_on: bool = True) -> Outcome:
+    """One analysis run, its directory kept (the fan-out's task: it may run in a worker)."""
     from ahbm.sim.run import run
     cfg = load_label(scenario, preset, label, config_file, sets) if preset else load(scenario, config_file, list(sets))
     res = run(scenarios.get(scenario), cfg, Path(out), plots=plots_on)
-    return {"scenario": scenario, "preset": preset, "label": label, "out": str(res.out), "status": res.status,
-            "message": res.message, "metrics": res.metrics, "wall_time_s": res.wall_time_s,
-            "steps": res.steps, "tables": res.tables, "config": cfg.to_dict()}
+    res.extra = {"scenario": scenario, "preset": preset, "label": label, "config": cfg.to_dict()}
+    return res
+
+
+def run_record(o: Outcome) -> dict:
+    """An analysis run's outcome as the comparison reads it."""
+    return {**o.extra, "out": str(o.out), "status": o.status, "message": o.message, "metrics": o.metrics,
+            "wall_time_s": o.wall_time_s, "steps": o.steps, "tables": o.tables}
 
 
 def _oscillates(res_status: str, tables: dict, column: str, window: float) -> bool:
@@ -164,11 +171,6 @@ def frequency_tables(jobs: dict, columns: dict, n_freq: int | None = None) -> di
                 T_by_model) for k, (T_by_model, dt) in jobs.items()}
 
 
-def pool(workers: int):
-    """A process pool whose workers a signal stops at once (:func:`ahbm.interrupts.pool`)."""
-    return interrupts.pool(workers)
-
-
 def frequency_jobs(names, presets, config_file, sets) -> dict:
     """One frequency table per preset and controller: true and Padé at T_de, lcm at the
     preset's LCM filter T."""
@@ -185,33 +187,37 @@ def frequency_jobs(names, presets, config_file, sets) -> dict:
 def run_all(names, presets, tmp: Path, config_file, sets, workers: int, progress,
             stability_modes=STABILITY_MODES, stability_rtol: float = 0.02, admittance: bool = True,
             n_freq: int | None = None, run_figures: bool = True) -> dict:
-    """Every analysis run: the scenarios' runs and the frequency tables in a pool of
-    ``workers`` processes, while this process steps the stability searches and the
-    admittance runs on a batch of ``workers`` threads.  ``run_figures``: each run draws
-    its own figures (its ``plots/``; the comparison's own are drawn either way)."""
+    """Every analysis run, through one fan-out (:class:`ahbm.sim.many.FanOut`): the
+    scenarios' runs and the frequency tables on its ``workers`` processes, while this process
+    steps the stability searches and the admittance runs on a batch of ``workers`` threads.
+    ``run_figures``: each run draws its own figures (its ``plots/``; the comparison's own are
+    drawn either way)."""
+    from ahbm.sim.many import FanOut, Job
     out = {"runs": {}, "stability": {}, "admittance": {}, "freq": {}}
     stable = [n for n in names if declaration(n).stability is not None][:1]
     adm = [n for n in names if declaration(n).admittance is not None][:1]
     twins = same_presets(names, presets, config_file, sets)
-    with pool(workers) as ex:
-        futs = {(n, p, lb): ex.submit(run_task, n, p, lb, config_file, tuple(sets), str(tmp / p / n / lb),
-                                       run_figures)
-                for p in presets for n in names for lb in ALL_LABELS if (n, p) not in twins}
-        jobs = frequency_jobs(names, presets, config_file, sets)
-        unique = dict.fromkeys((m, T, dt) for T_by_model, dt in jobs.values() for m, T in T_by_model.items())
-        ffuts = {key: ex.submit(frequency_task, *key, n_freq) for key in unique}
+    keys = [(n, p, lb) for p in presets for n in names for lb in ALL_LABELS if (n, p) not in twins]
+    jobs = [Job(scenarios.get(n), None, run_task, (n, p, lb, config_file, tuple(sets), str(tmp / p / n / lb),
+                                                  run_figures), not_batched="its run directory is kept")
+            for n, p, lb in keys]
+
+    def arrived(i: int, o: Outcome) -> None:
+        if o.status != "ok":
+            raise RuntimeError(f"{keys[i]}: run {o.status}: {o.message}")
+        progress(f"  ran {keys[i][1]} {keys[i][0]} {keys[i][2]} ({o.wall_time_s:.1f} s)")
+    with FanOut(workers) as fan:
+        pending = fan.submit(jobs, on_result=arrived)
+        fjobs = frequency_jobs(names, presets, config_file, sets)
+        unique = dict.fromkeys((m, T, dt) for T_by_model, dt in fjobs.values() for m, T in T_by_model.items())
+        ffuts = {key: fan.call(frequency_task, *key, n_freq) for key in unique}
         for n in stable if stability_modes else ():
             out["stability"] = stability(n, config_file, sets, stability_modes, stability_rtol, workers, progress)
             progress(f"  {n}: stability bisections done")
         for n in adm if admittance else ():
             out["admittance"] = admittance_runs(n, config_file, sets, ("true", "lcm", "none"), workers)
-        for key, f in futs.items():
-            out["runs"][key] = r = f.result()
-            interrupts.check()
-            if r["status"] != "ok":
-                raise RuntimeError(f"{key}: run {r['status']}: {r['message']}")
-            progress(f"  ran {key[1]} {key[0]} {key[2]} ({r['wall_time_s']:.1f} s)")
-        out["freq"] = frequency_tables(jobs, {key: f.result() for key, f in ffuts.items()}, n_freq)
+        out["runs"] = {k: run_record(o) for k, o in zip(keys, pending.result())}
+        out["freq"] = frequency_tables(fjobs, {key: f.result() for key, f in ffuts.items()}, n_freq)
     for (n, p), q in twins.items():
         out["runs"].update({(n, p, lb): out["runs"][(n, q, lb)] for lb in ALL_LABELS})
     out["twins"] = twins
