@@ -966,13 +966,15 @@ def sensitivity(scenario: str, out: PathLike | None = None, *, force: bool = Fal
     and ``out`` claimed before the first run."""
     from ahbm.analyses import sensitivity as sens
     from ahbm.sim.claim import claimed_dir
+    from ahbm.sim.rundir import written_whole
     sets = _set_items(set)
     resolve(scenario, set=sets)                          # an unknown scenario or a bad --set, before any run
     out = Path(out) if out else Path("runs") / f"sensitivity-{scenario}"
     sens.load_parameters(scenario)
     with claimed_dir(out, force):
         table = sens.analyse(scenario, workers=workers, base_sets=sets, progress=progress or (lambda m: None))
-        paths = sens.write(table, out)
+        with written_whole(out, force) as tmp:                # stopped while writing: nothing half-written
+            paths = {k: out / p.name for k, p in sens.write(table, tmp).items()}
     return {"table": table, "paths": paths, "out": out}
 
 
@@ -1006,6 +1008,7 @@ def validate(cases: Sequence[str] = (), *, series: Sequence[PathLike] = (), out:
     from ahbm.analyses import validation
     from ahbm.analyses.validation import report as rep, series as ser
     from ahbm.sim.claim import Claim
+    from ahbm.sim.rundir import written_whole
     chosen = validation.select(list(cases)) if cases or not series else []
     for f in series:
         chosen += ser.cases(ser.load_series(f))
@@ -1020,7 +1023,8 @@ def validate(cases: Sequence[str] = (), *, series: Sequence[PathLike] = (), out:
         rep.output_dir(named, out, force)               # again, with DIR ours: another may have just made it
         results = validation.run_cases(chosen, progress=progress or (lambda m: None))
         scope = rep.scope_of(named)
-        rep.write(results, chosen, where, scope)
+        with written_whole(where, force) as tmp:             # stopped while writing: nothing half-written
+            rep.write(results, chosen, tmp, scope)
     finally:
         claim.release()
     return ValidationResult(where, chosen, results, scope)

@@ -427,11 +427,13 @@ def test_duration_flag_and_tables_help(tmp_path, capsys):
 # ---- 4: signals stop every command at once --------------------------------------------------
 
 @pytest.mark.e2e
-@pytest.mark.parametrize("argv", [["sensitivity", "sled", "--workers", "2"],
+@pytest.mark.parametrize("argv", [["sensitivity", "sled", "--workers", "2", "--set", "simulation.duration=4.5"],
                                   ["compare", "--scenario", "armanda", "--quick", "--workers", "2"]])
 def test_sigterm_stops_pooled_and_batched_commands_within_a_second(tmp_path, argv):
-    """sensitivity steps its runs as one mujoco.batch on threads of its own process (13 s CPU
-    for sled's 13 runs); compare's analysis runs go to a pool of worker processes."""
+    """sensitivity steps its runs as one mujoco.batch on threads of its own process (sled's 13
+    runs of 4.5 s: 20-40 s CPU by the machine, so the signal comes well inside the batch, not
+    after it; a signal while the files are written is tests/test_sensitivity.py's); compare's
+    analysis runs go to a pool of worker processes."""
     import signal
     p = subprocess.Popen([sys.executable, "-m", "ahbm.cli", *argv, "--out", str(tmp_path / "o")],
                          stderr=subprocess.PIPE, text=True)

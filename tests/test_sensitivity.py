@@ -1,5 +1,6 @@
 """ahbm sensitivity: the argued-parameter lists, the load-time model edits, the one-at-a-time table."""
 import json
+import signal
 
 import mujoco
 import numpy as np
@@ -160,3 +161,25 @@ def test_cli_unknown_scenario_is_one_line_exit_2(tmp_path, cli):
     p = cli("sensitivity", "armanda", "--set", "delay.mode=bogus", "--out", str(tmp_path / "s"))
     assert p.returncode == 2 and p.stderr.count("\n") == 1
     assert not (tmp_path / "s").exists()
+
+
+def test_a_result_stopped_while_it_is_written_leaves_no_half_and_the_earlier_one_as_it_was(short_table, tmp_path,
+                                                                                        monkeypatch):
+    """A signal while the table's files are written (the figure is the slow part): no
+    half-written directory, and with --force the earlier result is untouched; then written whole."""
+    from ahbm import api, interrupts
+    monkeypatch.setattr(sensitivity, "analyse", lambda *a, **k: short_table)
+    out = tmp_path / "s"
+    api.sensitivity("armanda", out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def stopped(table, path):
+        raise interrupts.Stop(signal.SIGTERM)
+    monkeypatch.setattr(sensitivity, "tornado", stopped)
+    with pytest.raises(interrupts.Stop):
+        api.sensitivity("armanda", out, force=True)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["s"]                   # no partial directory left
+    with pytest.raises(interrupts.Stop):
+        api.sensitivity("armanda", tmp_path / "new")
+    assert not (tmp_path / "new").exists()

@@ -128,3 +128,21 @@ def test_the_report_is_not_written_through_a_link(tmp_path, capsys):
     (tmp_path / "link").symlink_to(real)
     rc, _, err = _validate(capsys, "--out", str(tmp_path / "link"))
     assert rc == 2 and "symbolic link" in err and not any(real.iterdir())
+
+
+def test_a_report_stopped_while_it_is_written_leaves_the_earlier_one_as_it_was(tmp_path, capsys, monkeypatch):
+    """A signal while the figures are drawn: the earlier report (replaced only with --force)
+    stays byte for byte, and no partial directory is left beside it."""
+    import signal
+    from ahbm import api, interrupts
+    out = tmp_path / "r"
+    assert _validate(capsys, "head-segment", "--out", str(out))[0] == 0
+    before = sorted((p.relative_to(out), p.read_bytes()) for p in out.rglob("*") if p.is_file())
+
+    def stopped(*a, **k):
+        raise interrupts.Stop(signal.SIGTERM)
+    monkeypatch.setattr(report, "plot_case", stopped)
+    with pytest.raises(interrupts.Stop):
+        api.validate(["head-segment"], out=out, force=True)
+    assert sorted((p.relative_to(out), p.read_bytes()) for p in out.rglob("*") if p.is_file()) == before
+    assert [p.name for p in tmp_path.iterdir()] == ["r"]

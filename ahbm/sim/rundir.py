@@ -8,6 +8,7 @@ removed once the name is claimed.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import shutil
@@ -134,3 +135,19 @@ class RunDir:
 
     def abandon(self) -> None:
         shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def written_whole(out: Path, force: bool = False):
+    """A result directory written whole or not at all (a report, a sensitivity table): the
+    block writes into the hidden partial directory it is given, which takes the place of
+    ``out`` (an existing one only with ``force``) when the block ends, and is removed on any
+    exception — a signal's ``Stop`` included — so a stopped command leaves no half-written
+    result and the earlier one as it was."""
+    rd = RunDir(Path(out), force=force)
+    try:
+        yield rd.tmp
+    except BaseException:
+        rd.abandon()
+        raise
+    rd.commit()
