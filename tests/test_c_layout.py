@@ -231,6 +231,22 @@ def test_each_rows_packing_puts_each_field_where_the_header_says(group):
         pack(group, NOT_A_FIELD=1)
 
 
+def test_rows_packed_together_are_the_rows_packed_one_by_one():
+    """pack_rows (a T1 drive's samples) gives pack's rows end to end, for any group whose
+    fields are one slot each; a name the group lacks, or ragged columns, are errors."""
+    from ahbm.sim.c_layout import pack_rows
+    for group, (_, fields, _) in GROUPS.items():
+        if not all(isinstance(f, str) for f in fields):
+            continue
+        cols = {f: [k + 0.5 * i for i in range(3)] for k, f in enumerate(fields[::-1])}
+        one_by_one = [v for i in range(3) for v in pack(group, **{f: c[i] for f, c in cols.items()})]
+        assert pack_rows(group, **cols) == one_by_one, group
+    with pytest.raises(KeyError, match="no field"):
+        pack_rows("LTS", T=[0.0], NOT_A_FIELD=[1.0])
+    with pytest.raises(ValueError, match="different lengths"):
+        pack_rows("LTS", T=[0.0, 1.0], AX=[1.0])
+
+
 def test_codes_are_the_headers():
     h = _header_values(header())
     for enum, (_, values) in ENUMS.items():

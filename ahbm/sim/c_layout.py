@@ -137,6 +137,26 @@ ROW = RowDeclaration(
 )
 
 
+def pack_rows(group: str, **columns) -> list:
+    """Rows of ``group``, one per index of the equal-length ``columns`` (fields of one slot
+    each), laid end to end: ``pack`` row by row, in one pass (a T1 drive's 600 samples)."""
+    _, fields, _ = GROUPS[group]
+    offs, size = _offsets(fields)
+    unknown = set(columns) - set(offs)
+    if unknown:
+        raise KeyError(f"{group} has no field {', '.join(sorted(unknown))}")
+    lengths = {len(c) for c in columns.values()}
+    if len(lengths) > 1:
+        raise ValueError(f"{group}: columns of different lengths {sorted(lengths)}")
+    n = lengths.pop() if lengths else 0
+    rows = [[0] * size for _ in range(n)]
+    for name, col in columns.items():
+        k = offs[name]
+        for row, v in zip(rows, col):
+            row[k] = v
+    return [v for row in rows for v in row]
+
+
 def _offsets(fields) -> tuple[dict[str, int], int]:
     out, pos = {}, 0
     for k, f in enumerate(fields):

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ahbm.blocks.state import Stateful
-from ahbm.sim.c_layout import L, pack
+from ahbm.sim.c_layout import L, pack, pack_rows
 
 
 class HandleLoad(Stateful):
@@ -151,6 +151,5 @@ class T1AccelerationLoad(Stateful):
         strictly is one formula on one interval; a table with a repeated time is refused."""
         if not np.all(np.diff(self.t) > 0.0):
             raise ValueError("T1 drive: the compiled loop needs the drive's times strictly increasing")
-        samples = [v for row in zip(self.t.tolist(), self.ax.tolist(), self.az.tolist())
-                   for v in pack("LTS", T=row[0], AX=row[1], AZ=row[2])]
+        samples = pack_rows("LTS", T=self.t.tolist(), AX=self.ax.tolist(), AZ=self.az.tolist())
         return [], pack("LT", START=self.start, N=float(len(self.t)), SAMPLES=samples)
