@@ -183,3 +183,83 @@ def test_every_rating_lies_in_0_1(ys, scale, offset):
     t = np.arange(len(y)) * 1e-3
     r = rate(t, y, scale * y[::-1] + offset)
     assert all(0.0 <= v <= 1.0 for v in r.as_dict().values())
+
+
+# ---- the computation, held to transcriptions of its definition -------------------
+# ``rate`` screens the phase search's shifts at once; it is held here to a loop that
+# follows the definition one shift at a time.  Cases: random, tie-rich (few distinct
+# values, shared by both curves), integer-valued, flat stretches, measured curves.
+
+TIE_VALUES = (-0.7, -0.3, 0.1, 0.3, 0.45)             # not dyadic: sums of them round
+
+
+def _cases(count, seed, longest=160):
+    rng = np.random.default_rng(seed)
+    _, pairs = _nbdl()
+    measured = [c for pair in pairs.values() for c in pair]
+    for trial in range(count):
+        n = int(rng.integers(iso18571.MIN_SAMPLES, longest))
+        kind = trial % 5
+        if kind == 0:
+            ref, cmp_ = rng.standard_normal(n), rng.standard_normal(n)
+        elif kind == 1:
+            ref, cmp_ = rng.choice(TIE_VALUES, n), np.repeat(rng.choice(TIE_VALUES, n), 3)[:n]
+        elif kind == 2:
+            ref, cmp_ = rng.integers(-2, 3, n) * 1.0, rng.integers(-2, 3, n) * 1.0
+        elif kind == 3:                                 # flat, then a ramp
+            ref = np.repeat(rng.uniform(-1, 1, n // 8 + 1), 8)[:n]
+            cmp_ = np.concatenate((np.full(n - 5, 0.3), rng.uniform(-1, 1, 5)))
+        else:
+            start = int(rng.integers(0, 300 - n)) if n < 300 else 0
+            ref, cmp_ = (measured[i][start:start + n] for i in rng.choice(len(measured), 2, replace=False))
+        if not np.any(ref):
+            ref = ref + 1.0
+        yield ref, cmp_
+
+
+def _shift_by_definition(ref, cmp_):
+    """6.3's search: every shift in turn, C later then C earlier, a later one kept only
+    when its ρ (``_pearson``) is strictly greater."""
+    best, rho, curves = 0, iso18571._pearson(ref, cmp_), (ref, cmp_)
+    for k in range(1, int(np.floor(iso18571.EPS_P * len(ref))) + 1):
+        for r, c in ((ref[:-k], cmp_[k:]), (ref[k:], cmp_[:-k])):
+            p = iso18571._pearson(r, c)
+            if p > rho:
+                best, rho, curves = k, p, (r, c)
+    return best, curves
+
+
+def test_phase_search_is_the_shift_by_shift_search():
+    cases = list(_cases(150, seed=1))
+    tiled = np.tile([0.0, 1.0, 3.0, 1.0, -2.0, 0.5], 30)     # period 6: exact ties
+    cases += [(tiled, tiled), (tiled, np.roll(tiled, 2)),     # C flat: every ρ −∞
+              (_sine(T), np.full(len(T), 0.4)), (1e3 + _sine(T), 1e3 + _sine(T, 0.004, 1e-3))]
+    cases += list(ANNEX.values())
+    for ref, cmp_ in cases:
+        n_eps, ref_s, cmp_s = iso18571._best_shift(ref, cmp_)
+        k, (r, c) = _shift_by_definition(ref, cmp_)
+        assert n_eps == k and np.array_equal(ref_s, r) and np.array_equal(cmp_s, c)
+
+
+def test_screening_bound_holds_against_exact_correlations():
+    """Each screened ρ and ``_pearson``'s lie within half the screen's bound of ρ
+    worked in 50 digits (the curves' binary values taken exactly)."""
+    import decimal
+    decimal.getcontext().prec = 50
+    rng = np.random.default_rng(2)
+    cases = [(rng.standard_normal(90), rng.standard_normal(90)),
+             (_half_sine(T[::10], 0.02, 0.08), _half_sine(T[::10], 0.03, 0.08, 0.85)),
+             (50 + rng.standard_normal(60), 50 + rng.standard_normal(60) * 1e-3)]
+    for ref, cmp_ in cases:
+        most = int(np.floor(iso18571.EPS_P * len(ref)))
+        rho, bound = iso18571._screened_correlations(ref, cmp_, most)
+        for t_ in range(len(rho)):
+            k = (t_ + 1) // 2
+            r, c = (ref, cmp_) if k == 0 else (ref[:-k], cmp_[k:]) if t_ % 2 else (ref[k:], cmp_[:-k])
+            dr, dc = [decimal.Decimal(float(v)) for v in r], [decimal.Decimal(float(v)) for v in c]
+            mr, mc = sum(dr) / len(dr), sum(dc) / len(dc)
+            sxy = sum((x - mr) * (y - mc) for x, y in zip(dr, dc))
+            exact = float(sxy / (sum((x - mr) ** 2 for x in dr) * sum((y - mc) ** 2 for y in dc)).sqrt())
+            assert np.isfinite(bound[t_]) and bound[t_] < 1e-10
+            assert abs(rho[t_] - exact) <= bound[t_] / 2
+            assert abs(iso18571._pearson(r, c) - exact) <= bound[t_] / 2

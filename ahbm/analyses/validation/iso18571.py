@@ -28,6 +28,10 @@ Parameters are the standard's: a0 0.05, b0 0.5, kz 2; ε_P 0.2, kp 1; ε_M 0.5, 
 ε_S 2.0, kS 1.  Grades (6.1, Table 2): R > 0.94 excellent, > 0.80 good, > 0.58 fair,
 else poor.
 
+Computed so (the ratings are the definition's): the phase search screens every shift at
+once from running sums and evaluates Pearson's ρ only for the shifts within a rounding
+bound of the best, so it takes the shift a shift-by-shift search takes.
+
 The signals are rated on the samples given.  The standard's data requirements (clause 5)
 have both signals sampled at 10 kHz, and its 9-point smoothing and the DTW band are set in
 samples: a caller holding another rate and wanting the standard's rating exactly
@@ -103,16 +107,74 @@ def _pearson(a, b) -> float:
     return float(np.dot(da, db) / den) if den > 0 else -np.inf
 
 
+def _overlap_sums(x, y, most: int):
+    """Σx, Σy, Σx², Σy², Σxy on the overlap at each shift k = 0 … most, each of shape
+    (2, most + 1): row 0 with C (y) later, row 1 with C earlier.  Running sums from either
+    end, and the cross sums as one correlation with y zero-padded by ``most`` samples at
+    either end, so that each lag sums its overlap only."""
+    n, k = len(x), np.arange(most + 1)
+    curves = np.stack((x, y))
+    curves = np.concatenate((curves, curves * curves))      # x, y, x², y²
+    running = np.cumsum(np.concatenate((curves, curves[:, ::-1])), axis=1)[:, n - 1 - k]
+    # running[v] is Σ v[:n − k], running[4 + v] Σ v[k:]; later: x from the start, y from
+    # the end; earlier the other way about
+    sx, sy, xx, yy = running[[0, 4, 5, 1, 2, 6, 7, 3]].reshape(4, 2, most + 1)
+    pad = np.zeros(most)
+    lags = np.correlate(np.concatenate((pad, y, pad)), x, "valid")   # lag −most … most
+    return sx, sy, xx, yy, lags[np.stack((most + k, most - k))]
+
+
+def _screened_correlations(ref, cmp_, most: int):
+    """(ρ̃, bound) for each shift in the search's order (none; then for k = 1 … most,
+    C later, C earlier): ρ from the overlap sums of x and y, the curves less their means,
+    and a bound on |ρ̃ − ρ| for ρ as ``_pearson`` evaluates it.
+
+    The bound is twice a first-order rounding analysis (Higham N J 2002, *Accuracy and
+    Stability of Numerical Algorithms*, 2nd ed., SIAM, ch. 3–4: a sum of m terms in any
+    order errs by at most γ_m = m·u/(1 − m·u) times the sum of their magnitudes, u the
+    unit roundoff).  With N samples, S the overlap's sums of squares about its own means,
+    q = max(Σx²/S_xx, Σy²/S_yy) on the overlap and Q = E/min(S_xx, S_yy), E the greater
+    of the whole curves' Σ T², Σ C² (``_pearson``'s means are of the raw curves), either
+    evaluation lies within 16·N·u·(1 + q) + 2·(N·u)²·Q of the exact ρ.  Where the analysis
+    does not hold — N·u·q or (N·u)²·Q not small, an S below 1e−140 or E above 1e140, where
+    ``_pearson``'s product could under- or overflow — the bound is ∞."""
+    n, u = len(ref), np.finfo(float).eps / 2
+    energy = max(float(np.dot(ref, ref)), float(np.dot(cmp_, cmp_)))
+    total = np.add.reduce
+    sx, sy, xx, yy, xy = _overlap_sums(ref - total(ref) / n, cmp_ - total(cmp_) / n, most)
+    m = n - np.arange(most + 1)
+    sxx, syy = xx - sx * sx / m, yy - sy * sy / m
+    least = np.minimum(sxx, syy)
+    with np.errstate(divide="ignore", invalid="ignore"):   # flat overlaps: dropped below
+        q = np.maximum(xx / sxx, yy / syy)
+        valid = (least > max(1e-140, 100 * (n * u) ** 2 * energy)) & (n * u * q < 0.01)
+        if not energy < 1e140:
+            valid[:] = False
+        rho = np.where(valid, (xy - sx * sy / m) / np.sqrt(sxx * syy), 0.0)
+        bound = np.where(valid, 32 * n * u * (1 + q) + 4 * (n * u) ** 2 * energy / least, np.inf)
+    order = lambda v: np.concatenate((v[0, :1], v[:, 1:].T.ravel()))
+    return order(rho), order(bound)
+
+
 def _best_shift(ref, cmp_):
     """(n_ε, reference, comparison): the shift of greatest correlation and the curves
-    truncated to their overlap at it."""
-    best, rho = 0, _pearson(ref, cmp_)
+    truncated to their overlap at it.
+
+    Every shift is screened by ``_screened_correlations``; ``_pearson`` then evaluates, in
+    the search's order, only the shifts whose ρ may be within rounding of the greatest.
+    Those hold every shift of greatest ``_pearson`` ρ, so the first of them — the one a
+    search evaluating each shift in turn returns — is found, with the same ρ."""
+    most = int(np.floor(EPS_P * len(ref)))
+    rho, bound = _screened_correlations(ref, cmp_, most)
+    tried = np.flatnonzero(rho + bound >= np.max(rho - bound))
+    best, rho_best = 0, _pearson(ref, cmp_)
     curves = (ref, cmp_)
-    for k in range(1, int(np.floor(EPS_P * len(ref))) + 1):
-        for r, c in ((ref[:-k], cmp_[k:]), (ref[k:], cmp_[:-k])):   # C later, then C earlier
-            p = _pearson(r, c)
-            if p > rho:
-                best, rho, curves = k, p, (r, c)
+    for t in tried[tried > 0].tolist():
+        k = (t + 1) // 2
+        r, c = (ref[:-k], cmp_[k:]) if t % 2 else (ref[k:], cmp_[:-k])   # C later, C earlier
+        p = _pearson(r, c)
+        if p > rho_best:
+            best, rho_best, curves = k, p, (r, c)
     return best, curves[0], curves[1]
 
 
