@@ -7,6 +7,7 @@ Parity: each sub-rating within 0.01 of it, on annex-style synthetic signals (ISO
 NBDL head rotations (tests/data/nbdl_8g_head_rotation.csv, source in its header).
 """
 import functools
+import math
 from pathlib import Path
 
 import numpy as np
@@ -186,9 +187,10 @@ def test_every_rating_lies_in_0_1(ys, scale, offset):
 
 
 # ---- the computation, held to transcriptions of its definition -------------------
-# ``rate`` screens the phase search's shifts at once; it is held here to a loop that
-# follows the definition one shift at a time.  Cases: random, tie-rich (few distinct
-# values, shared by both curves), integer-valued, flat stretches, measured curves.
+# ``rate`` screens the phase search's shifts at once and runs the warping's recurrence on
+# whole rows; each is held here to a loop that follows the definition one shift, or one
+# cell, at a time.  Cases: random, tie-rich (few distinct values, shared by both curves,
+# so that many warpings cost the same), integer-valued, flat stretches, measured curves.
 
 TIE_VALUES = (-0.7, -0.3, 0.1, 0.3, 0.45)             # not dyadic: sums of them round
 
@@ -229,6 +231,57 @@ def _shift_by_definition(ref, cmp_):
     return best, curves
 
 
+def _band(n):
+    return max(math.ceil(iso18571.DTW_BAND * n) - 1, 0)
+
+
+def _trace(D, n):
+    """Back from (n−1, n−1) through the first of equal D in the order (i−1, j),
+    (i, j−1), (i−1, j−1)."""
+    i = j = n - 1
+    path = [(i, j)]
+    while i or j:
+        steps = ((i - 1, j), (i, j - 1), (i - 1, j - 1))
+        i, j = min(steps, key=lambda s: D.get(s, math.inf))
+        path.append((i, j))
+    return tuple(np.array(path[::-1]).T)
+
+
+def _warp_by_rows(a, b):
+    """The warping as ``_warp_steps`` words its recurrence, a cell at a time in Python
+    floats: along row i, S the running cost from the band's first column,
+    D[j] = S[j] + min over l ≤ j of (U[l] − S[l−1]), U[l] = min(D[i−1, l], D[i−1, l−1])."""
+    n, w = len(a), _band(len(a))
+    D = {}
+    for i in range(n):
+        before, least = 0.0, math.inf
+        for j in range(max(0, i - w), min(n, i + w + 1)):
+            d = float(a[i]) - float(b[j])
+            through = before + d * d
+            up = 0.0 if i == j == 0 else min(D.get((i - 1, j), math.inf), D.get((i - 1, j - 1), math.inf))
+            least = min(least, up - before)
+            D[i, j] = through + least
+            before = through
+    return _trace(D, n)
+
+
+def _warp_by_cells(a, b):
+    """The textbook recurrence, D[i, j] = (a_i − b_j)² + min(D[i−1, j], D[i, j−1],
+    D[i−1, j−1]), cell by cell: (path, its D at (n−1, n−1))."""
+    n, w = len(a), _band(len(a))
+    D = {}
+    for i in range(n):
+        for j in range(max(0, i - w), min(n, i + w + 1)):
+            d = float(a[i]) - float(b[j])
+            steps = ((i - 1, j), (i, j - 1), (i - 1, j - 1))
+            D[i, j] = d * d + (0.0 if i == j == 0 else min(D.get(s, math.inf) for s in steps))
+    return _trace(D, n), D[n - 1, n - 1]
+
+
+def _same_path(p, q):
+    return len(p[0]) == len(q[0]) and all(np.array_equal(x, y) for x, y in zip(p, q))
+
+
 def test_phase_search_is_the_shift_by_shift_search():
     cases = list(_cases(150, seed=1))
     tiled = np.tile([0.0, 1.0, 3.0, 1.0, -2.0, 0.5], 30)     # period 6: exact ties
@@ -263,3 +316,42 @@ def test_screening_bound_holds_against_exact_correlations():
             assert np.isfinite(bound[t_]) and bound[t_] < 1e-10
             assert abs(rho[t_] - exact) <= bound[t_] / 2
             assert abs(iso18571._pearson(r, c) - exact) <= bound[t_] / 2
+
+
+def test_warping_is_the_row_recurrence_cell_by_cell():
+    """Paths equal to the row transcription's, ties and all, on every case."""
+    cases = list(_cases(60, seed=3)) + list(_nbdl()[1].values())[:1]
+    for ref, cmp_ in cases:
+        assert _same_path(iso18571._warp_path(cmp_, ref), _warp_by_rows(cmp_, ref))
+
+
+def test_warping_is_a_least_cost_warping():
+    """The path costs what the textbook recurrence's least does; where no rounding
+    enters (integer values) or no two warpings tie (random values), it is that path."""
+    for trial, (ref, cmp_) in enumerate(_cases(60, seed=4)):
+        ic, it = iso18571._warp_path(cmp_, ref)
+        path, least = _warp_by_cells(cmp_, ref)
+        assert np.sum((cmp_[ic] - ref[it]) ** 2) == pytest.approx(least, rel=1e-12, abs=1e-300)
+        if trial % 5 in (0, 2):
+            assert _same_path((ic, it), path)
+
+
+def _rate_by_definition(t, ref, cmp_):
+    """``rate`` with its phase search and warping replaced by the transcriptions."""
+    n_eps, (ref_s, cmp_s) = _shift_by_definition(ref, cmp_)
+    ic, it = _warp_by_rows(cmp_s, ref_s)
+    em = iso18571._error_score(iso18571._relative_l1(cmp_s[ic], ref_s[it]), iso18571.EPS_M, iso18571.KM)
+    z, ep = iso18571._corridor(ref, cmp_), iso18571._phase(n_eps, len(ref))
+    es = iso18571._slope(ref_s, cmp_s, float(np.diff(t).mean()))
+    wz, wp, wm, ws = iso18571.WEIGHTS
+    return dict(zip(FIELDS, (z, ep, em, es, wz * z + wp * ep + wm * em + ws * es)))
+
+
+def test_ratings_equal_the_definitions():
+    """Every sub-rating equal to the transcriptions' (not merely within 1e-12) on random,
+    tie-rich and measured cases, and on a whole measured NBDL pair (599 samples)."""
+    t_nbdl, pairs = _nbdl()
+    cases = [(np.arange(len(r)) * 1e-3, r, c) for r, c in _cases(40, seed=5)]
+    cases.append((t_nbdl, *pairs["s1590 vs s1587"]))
+    for t, ref, cmp_ in cases:
+        assert rate(t, ref, cmp_).as_dict() == _rate_by_definition(t, ref, cmp_)

@@ -30,7 +30,12 @@ else poor.
 
 Computed so (the ratings are the definition's): the phase search screens every shift at
 once from running sums and evaluates Pearson's ρ only for the shifts within a rounding
-bound of the best, so it takes the shift a shift-by-shift search takes.
+bound of the best, so it takes the shift a shift-by-shift search takes; the warping's
+cumulative cost is computed a row at a time, as a min-plus prefix along the row, and its
+path steps back to the first of equal costs in the order (i−1, j), (i, j−1), (i−1, j−1).
+That prefix rounds otherwise than the cell-by-cell recurrence: where two warpings cost the
+same in exact arithmetic (values repeated exactly in both curves), which of the two is
+taken follows its rounding (both are least-cost warpings; their ε_mag may differ).
 
 The signals are rated on the samples given.  The standard's data requirements (clause 5)
 have both signals sampled at 10 kHz, and its 9-point smoothing and the DTW band are set in
@@ -43,6 +48,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from ._signals import checked_pair
 
@@ -187,39 +193,92 @@ def _phase(n_eps: int, n: int) -> float:
     return float(((limit - n_eps) / limit) ** KP)
 
 
-def _warp_path(a, b):
-    """Index pairs of the least-cost warping of a onto b (equal lengths n): cumulative cost
-    D[i, j] = (a_i − b_j)² + min(D[i−1, j], D[i, j−1], D[i−1, j−1]) inside |i − j| ≤ w.
+ROWS = 128                                 # cumulative-cost rows per pass (buffer height)
 
-    Row by row, stored by (i, j − i + w).  Along a row the recurrence is a min-plus
-    prefix, D[j] = S[j] + min_{l ≤ j}(U[l] − S[l−1]) with S the row's running cost and
-    U[l] = min(D[i−1, l], D[i−1, l−1]), so each row is a handful of array operations."""
+
+def _running_costs(a, b, w: int):
+    """S, shape (2w + 2, n): S[k, i] = Σ_{l < k} (a_i − b_{i+l−w})², row i's running cost
+    along the band's columns l from its first, 0 ≤ i + l − w (the columns past b's end
+    add on after the band's, where no cell reads them).  Summed one band column at a time
+    across all rows: 2w + 1 array additions, each in the order a row's sum takes."""
+    n, width = len(a), 2 * w + 1
+    run = np.empty((width + 1, n))
+    run[0] = 0.0
+    cost = run[1:]
+    padded = np.concatenate((np.zeros(w), b, np.zeros(w)))
+    shifted = as_strided(padded, (width, n), padded.strides * 2, writeable=False)
+    np.subtract(a, shifted, out=cost)                      # cost[l, i] = a_i − b_{i+l−w}
+    np.square(cost, out=cost)
+    cost[:w, :w][np.tri(w, dtype=bool)[::-1]] = 0.0        # i + l < w: j < 0, no cell
+    add = np.add
+    for before, through in zip(run[:-1], cost):
+        add(before, through, through)
+    return run
+
+
+def _warp_steps(a, b):
+    """(left, diagonal, w): for each cell (i, j) of the band |i − j| ≤ w, stored by
+    (i, j − i + w + 1) in rows of 2w + 3 (a column either side holds nothing), the step
+    back of the least-cost warping of a onto b (equal lengths n) through it: to (i, j−1)
+    where ``left``, to (i−1, j−1) where ``diagonal``, else to (i−1, j).
+
+    The cumulative cost D[i, j] = (a_i − b_j)² + min(D[i−1, j], D[i, j−1], D[i−1, j−1])
+    is computed row by row.  Along a row the recurrence is a min-plus prefix, D[j] = S[j] +
+    min_{l ≤ j}(U[l] − S[l−1]) with S the row's running cost (``_running_costs``) and
+    U[l] = min(D[i−1, l], D[i−1, l−1]), so each row is four array operations, on views
+    made once of buffers that hold ROWS rows (and the row above them) at a time.  The step
+    back is the first of equal costs in the order (i−1, j), (i, j−1), (i−1, j−1), found
+    for a buffer's rows at once on its flat layout (each neighbour a fixed offset)."""
     n = len(a)
     w = max(int(np.ceil(DTW_BAND * n)) - 1, 0)
-    D = np.full((n + 1, 2 * w + 2), np.inf)          # row n and column 2w+1: inf padding
-    for i in range(n):
-        lo, hi = max(0, w - i), min(2 * w, n - 1 - i + w) + 1    # band columns with 0 ≤ j < n
-        j = np.arange(lo, hi) + i - w
-        cost = (a[i] - b[j]) ** 2
-        if i == 0:
-            up = np.full(hi - lo, np.inf)
-            up[0] = 0.0                                  # the path starts at (0, 0)
+    width, stride = 2 * w + 1, 2 * w + 3
+    running = _running_costs(a, b, w)
+    rows = np.full((ROWS + 1, stride), np.inf)         # D, with ∞ above and either side
+    run = np.empty((ROWS, width + 1))                  # S, after a leading 0
+    views = list(zip(rows[:-1, 2:], rows[:-1, 1:-1], run[:, :-1], run[:, 1:], rows[1:, 1:-1]))
+    up, prefix = np.empty(width), np.empty(width)
+    flat, least_up = rows.reshape(-1), np.empty(ROWS * stride)
+    left, diagonal = np.empty(n * stride, dtype=bool), np.empty(n * stride, dtype=bool)
+    least, subtract, least_so_far, add = np.minimum, np.subtract, np.minimum.accumulate, np.add
+    for i0 in range(0, n, ROWS):
+        r = min(ROWS, n - i0)
+        run[:r] = running[:, i0:i0 + r].T
+        if i0 == 0:
+            rows[1, w + 1:-1] = run[0, w + 1:]              # row 0: from (0, 0) on
+        for above_right, above, before, through, row in views[i0 == 0:r]:
+            least(above_right, above, out=up)               # local names, positional out:
+            subtract(up, before, up)                        # the calls' overhead is the
+            least_so_far(up, out=prefix)                    # cost of a row
+            add(through, prefix, row)
+        cells, done = r * stride, slice(i0 * stride, (i0 + r) * stride)
+        up_, beside, diag = flat[1:cells + 1], flat[stride - 1:stride - 1 + cells], flat[:cells]
+        np.less(beside, up_, out=left[done])
+        least(up_, beside, out=least_up[:cells])
+        np.less(diag, least_up[:cells], out=diagonal[done])
+        rows[0] = rows[r]
+    return left, diagonal, w
+
+
+def _warp_path(a, b):
+    """Index pairs of the least-cost warping of a onto b, traced back from (n−1, n−1) to
+    (0, 0) by ``_warp_steps``, one cell at a time (memoryviews: Python bools)."""
+    n = len(a)
+    left, diagonal, w = _warp_steps(a, b)
+    stride = 2 * w + 3
+    to_left, to_diagonal = memoryview(left), memoryview(diagonal)
+    cell, start = (n - 1) * stride + w + 1, w + 1           # (n−1, n−1) and (0, 0)
+    path = [cell]
+    while cell != start:
+        if to_diagonal[cell]:
+            cell -= stride
+        elif to_left[cell]:
+            cell -= 1
         else:
-            up = np.minimum(D[i - 1, lo + 1:hi + 1], D[i - 1, lo:hi])
-        run = np.cumsum(cost)
-        before = np.concatenate(([0.0], run[:-1]))
-        D[i, lo:hi] = run + np.minimum.accumulate(up - before)
-    i = j = n - 1
-    path = [(i, j)]
-    while i or j:
-        k = j - i + w
-        steps = ((i - 1, j, D[i - 1, k + 1] if i else np.inf),
-                 (i, j - 1, D[i, k - 1] if j and k else np.inf),
-                 (i - 1, j - 1, D[i - 1, k] if i and j else np.inf))
-        i, j, _ = min(steps, key=lambda s: s[2])           # first of equal costs, as listed
-        path.append((i, j))
-    ia, ib = np.array(path[::-1]).T
-    return ia, ib
+            cell -= stride - 1
+        path.append(cell)
+    cells = np.array(path[::-1])
+    i = cells // stride
+    return i, i + cells % stride - 1 - w
 
 
 def _error_score(err: float, allowed: float, k: float) -> float:
