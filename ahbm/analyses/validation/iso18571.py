@@ -307,9 +307,10 @@ def _smoothed_slope(y, dt: float):
     out = np.empty_like(d)
     h = SMOOTH // 2
     out[h:-h] = np.convolve(d, np.full(SMOOTH, 1.0 / SMOOTH), mode="valid")
-    for e in range(h):                               # 1, 3, 5, 7 points at either end
-        out[e] = d[:2 * e + 1].mean()
-        out[-1 - e] = d[len(d) - 2 * e - 1:].mean()
+    total = np.add.reduce                            # sum / count: .mean()'s arithmetic
+    for e in range(h):                               # without its Python wrapper, for
+        out[e] = total(d[:2 * e + 1]) / (2 * e + 1)  # 1, 3, 5, 7 points at either end
+        out[-1 - e] = total(d[len(d) - 2 * e - 1:]) / (2 * e + 1)
     return out
 
 
