@@ -157,3 +157,70 @@ def test_every_rating_lies_in_0_1_and_symmetries(ys, scale, offset, common):
     # K is symmetric in the two curves: the progression rating is too
     if np.any(cmp_):
         assert rate(t, cmp_, ref).shape == pytest.approx(r.shape, abs=1e-9)
+
+
+# ---- the shift search, held to the definition one shift at a time -----------------
+
+def _shift_by_definition(ref, cmp_):
+    """Every shift in turn, x later then x earlier, a later one kept only when its K
+    (``_cross``) is greater by more than TIE."""
+    best, k_best, curves = 0, cora._cross(cmp_, ref), (ref, cmp_)
+    most = int(np.floor((1.0 - cora.CROSS_CORRELATION["int_min"]) * len(ref) + 1e-9))
+    for n in range(1, most + 1):
+        for r, c in ((ref[:-n], cmp_[n:]), (ref[n:], cmp_[:-n])):
+            k = cora._cross(c, r)
+            if k > k_best + cora.TIE:
+                best, k_best, curves = n, k, (r, c)
+    return best, k_best, curves
+
+
+def _search_cases():
+    tiled = np.tile([0.0, 1.0, 3.0, 1.0, -2.0, 0.5], 34)
+    cases = [(tiled, tiled), (tiled, np.roll(tiled, 2)),            # exact ties
+             (_pulse(), np.zeros(N)), (_pulse(), np.where(np.arange(N) > N - 4, 1.0, 0.0))]
+    for seed in range(60):
+        # a periodic curve against itself a few parts per million off: K at the periods'
+        # shifts within a few TIE of one another, so the outcome hangs on the chain of them
+        rng = np.random.default_rng(seed)
+        period, repeats = int(rng.integers(3, 8)), int(rng.integers(8, 30))
+        base = rng.standard_normal(period)
+        off = 10 ** rng.uniform(-7, -5) * rng.standard_normal(period * repeats)
+        cases.append((np.tile(base, repeats) + off, np.tile(base, repeats)))
+    rng = np.random.default_rng(9)
+    for trial in range(90):
+        n = int(rng.integers(cora.MIN_SAMPLES, 300))
+        kind = trial % 3
+        if kind == 0:
+            cases.append((rng.standard_normal(n), rng.standard_normal(n)))
+        elif kind == 1:
+            cases.append((rng.integers(-2, 3, n) * 1.0, rng.integers(-2, 3, n) * 1.0))
+        else:
+            shift = int(rng.integers(-30, 30))
+            cases.append((_pulse(), rng.uniform(0.5, 2.0) * _pulse(shift=shift)))
+    return cases
+
+
+def test_shift_search_is_the_shift_by_shift_search():
+    for ref, cmp_ in _search_cases():
+        shift, k, ref_s, cmp_s = cora._best_shift(ref, cmp_)
+        best, k_best, (r, c) = _shift_by_definition(ref, cmp_)
+        assert (shift, k) == (best, k_best) and np.array_equal(ref_s, r) and np.array_equal(cmp_s, c)
+
+
+def test_screening_bound_holds_against_exact_cross_correlations():
+    """Each screened K and ``_cross``'s lie within half the screen's bound of K worked in
+    50 digits (the curves' binary values taken exactly)."""
+    import decimal
+    decimal.getcontext().prec = 50
+    rng = np.random.default_rng(10)
+    for ref, cmp_ in ((rng.standard_normal(80), rng.standard_normal(80)), (_pulse(), _pulse(7, 0.8))):
+        most = int(np.floor((1.0 - cora.CROSS_CORRELATION["int_min"]) * len(ref) + 1e-9))
+        k_, bound = cora._screened_cross(ref, cmp_, most)
+        for t in range(len(k_)):
+            n = (t + 1) // 2
+            r, c = (ref, cmp_) if n == 0 else (ref[:-n], cmp_[n:]) if t % 2 else (ref[n:], cmp_[:-n])
+            dr, dc = [decimal.Decimal(float(v)) for v in r], [decimal.Decimal(float(v)) for v in c]
+            exact = float(sum(x * y for x, y in zip(dr, dc)) / (sum(x * x for x in dr) * sum(y * y for y in dc)).sqrt())
+            assert np.isfinite(bound[t]) and bound[t] < 1e-11
+            assert abs(k_[t] - exact) <= bound[t] / 2
+            assert abs(cora._cross(c, r) - exact) <= bound[t] / 2

@@ -45,7 +45,9 @@ passes it in.  No independent CORA implementation was installable to test agains
 (``tests/test_cora.py`` holds hand-worked cases).
 
 The signals are rated on the samples given: the caller trims them to the evaluation
-interval (``evaluation_interval`` proposes one from the reference).
+interval (``evaluation_interval`` proposes one from the reference).  The shift search
+screens every shift at once and evaluates K shift by shift only for those that can change
+its outcome (``_near_best``): the outcome is the shift-by-shift search's.
 """
 from __future__ import annotations
 
@@ -109,16 +111,60 @@ def _cross(x, y) -> float:
     return float(np.clip(np.dot(x, y) / den, -1.0, 1.0)) if den > 0 else 0.0
 
 
+def _screened_cross(ref, cmp_, most: int):
+    """(K̃, bound) for each shift in the search's order (none; then for n = 1 … most,
+    x later, x earlier): K from the overlap's energies (running sums from either end) and
+    one correlation of the curves (x zero-padded by ``most`` samples at either end, so
+    each lag sums its overlap only), and a bound on |K̃ − K| for K as ``_cross``
+    evaluates it.  Each evaluation's sums err by at most γ_N = N·u/(1 − N·u) times the sum
+    of their terms' magnitudes (Higham N J 2002, *Accuracy and Stability of Numerical
+    Algorithms*, 2nd ed., SIAM, ch. 3–4; u the unit roundoff), which by Cauchy–Schwarz
+    puts either K within 2·γ_N + 4·u ≤ 2.5·N·u of the exact one (N ≥ 16); the bound is
+    twice both.  Where an energy lies outside 1e±140 (``_cross``'s product could under-
+    or overflow) the bound is ∞."""
+    n, u, k = len(ref), np.finfo(float).eps / 2, np.arange(most + 1)
+    squares = np.stack((ref * ref, cmp_ * cmp_))
+    energy = np.cumsum(np.concatenate((squares, squares[:, ::-1])), axis=1)[:, n - 1 - k]
+    yy, xx = energy[[0, 2]], energy[[3, 1]]    # later: y's head, x's tail; earlier: swapped
+    pad = np.zeros(most)
+    lags = np.correlate(np.concatenate((pad, cmp_, pad)), ref, "valid")   # lag −most … most
+    valid = (np.minimum(xx, yy) > 1e-140) & (np.maximum(xx, yy) < 1e140)
+    with np.errstate(divide="ignore", invalid="ignore"):   # invalid ones are dropped
+        k_ = np.clip(lags[np.stack((most + k, most - k))] / np.sqrt(xx * yy), -1.0, 1.0)
+    k_, bound = np.where(valid, k_, 0.0), np.where(valid, 10 * n * u, np.inf)
+    order = lambda v: np.concatenate((v[0, :1], v[:, 1:].T.ravel()))
+    return order(k_), order(bound)
+
+
+def _near_best(k_, bound):
+    """The shifts (indices in the search's order) whose K may matter to the search: those
+    above the first gap, going down from the greatest, wider than TIE plus twice the
+    bound; all of them where a bound is ∞.  With T0 inside that gap, every shift below it
+    has K ≤ T0 − TIE and every one above K > T0, so one above displaces any below and is
+    never displaced by one: the search's outcome is its outcome over those above alone."""
+    if not np.all(np.isfinite(bound)):
+        return np.arange(len(k_))
+    order = np.argsort(-k_, kind="stable")
+    gaps = np.flatnonzero(k_[order][:-1] - k_[order][1:] > 2 * bound.max() + TIE + 1e-15)
+    return np.sort(order[:gaps[0] + 1] if len(gaps) else order)
+
+
 def _best_shift(ref, cmp_):
-    """(shift in samples, K at it, reference, comparison truncated to their overlap)."""
+    """(shift in samples, K at it, reference, comparison truncated to their overlap).
+
+    Every shift is screened by ``_screened_cross``; ``_cross`` then evaluates, in the
+    search's order, only the shifts ``_near_best`` keeps, which give the outcome a search
+    evaluating each shift in turn gives."""
+    most = int(np.floor((1.0 - CROSS_CORRELATION["int_min"]) * len(ref) + 1e-9))
+    tried = _near_best(*_screened_cross(ref, cmp_, most))
     best, k_best = 0, _cross(cmp_, ref)
     curves = (ref, cmp_)
-    most = int(np.floor((1.0 - CROSS_CORRELATION["int_min"]) * len(ref) + 1e-9))
-    for n in range(1, most + 1):
-        for r, c in ((ref[:-n], cmp_[n:]), (ref[n:], cmp_[:-n])):   # x later, then earlier
-            k = _cross(c, r)
-            if k > k_best + TIE:
-                best, k_best, curves = n, k, (r, c)
+    for t in tried[tried > 0].tolist():
+        n = (t + 1) // 2
+        r, c = (ref[:-n], cmp_[n:]) if t % 2 else (ref[n:], cmp_[:-n])   # x later, then earlier
+        k = _cross(c, r)
+        if k > k_best + TIE:
+            best, k_best, curves = n, k, (r, c)
     return best, k_best, curves[0], curves[1]
 
 
