@@ -28,6 +28,15 @@ Parameters are the standard's: a0 0.05, b0 0.5, kz 2; ε_P 0.2, kp 1; ε_M 0.5, 
 ε_S 2.0, kS 1.  Grades (6.1, Table 2): R > 0.94 excellent, > 0.80 good, > 0.58 fair,
 else poor.
 
+Computed so (the ratings are the definition's): the phase search screens every shift at
+once from running sums and evaluates Pearson's ρ only for the shifts within a rounding
+bound of the best, so it takes the shift a shift-by-shift search takes; the warping's
+cumulative cost is computed a row at a time, as a min-plus prefix along the row, and its
+path steps back to the first of equal costs in the order (i−1, j), (i, j−1), (i−1, j−1).
+That prefix rounds otherwise than the cell-by-cell recurrence: where two warpings cost the
+same in exact arithmetic (values repeated exactly in both curves), which of the two is
+taken follows its rounding (both are least-cost warpings; their ε_mag may differ).
+
 The signals are rated on the samples given.  The standard's data requirements (clause 5)
 have both signals sampled at 10 kHz, and its 9-point smoothing and the DTW band are set in
 samples: a caller holding another rate and wanting the standard's rating exactly
@@ -39,6 +48,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import as_strided
 
 from ._signals import checked_pair
 
@@ -103,16 +113,74 @@ def _pearson(a, b) -> float:
     return float(np.dot(da, db) / den) if den > 0 else -np.inf
 
 
+def _overlap_sums(x, y, most: int):
+    """Σx, Σy, Σx², Σy², Σxy on the overlap at each shift k = 0 … most, each of shape
+    (2, most + 1): row 0 with C (y) later, row 1 with C earlier.  Running sums from either
+    end, and the cross sums as one correlation with y zero-padded by ``most`` samples at
+    either end, so that each lag sums its overlap only."""
+    n, k = len(x), np.arange(most + 1)
+    curves = np.stack((x, y))
+    curves = np.concatenate((curves, curves * curves))      # x, y, x², y²
+    running = np.cumsum(np.concatenate((curves, curves[:, ::-1])), axis=1)[:, n - 1 - k]
+    # running[v] is Σ v[:n − k], running[4 + v] Σ v[k:]; later: x from the start, y from
+    # the end; earlier the other way about
+    sx, sy, xx, yy = running[[0, 4, 5, 1, 2, 6, 7, 3]].reshape(4, 2, most + 1)
+    pad = np.zeros(most)
+    lags = np.correlate(np.concatenate((pad, y, pad)), x, "valid")   # lag −most … most
+    return sx, sy, xx, yy, lags[np.stack((most + k, most - k))]
+
+
+def _screened_correlations(ref, cmp_, most: int):
+    """(ρ̃, bound) for each shift in the search's order (none; then for k = 1 … most,
+    C later, C earlier): ρ from the overlap sums of x and y, the curves less their means,
+    and a bound on |ρ̃ − ρ| for ρ as ``_pearson`` evaluates it.
+
+    The bound is twice a first-order rounding analysis (Higham N J 2002, *Accuracy and
+    Stability of Numerical Algorithms*, 2nd ed., SIAM, ch. 3–4: a sum of m terms in any
+    order errs by at most γ_m = m·u/(1 − m·u) times the sum of their magnitudes, u the
+    unit roundoff).  With N samples, S the overlap's sums of squares about its own means,
+    q = max(Σx²/S_xx, Σy²/S_yy) on the overlap and Q = E/min(S_xx, S_yy), E the greater
+    of the whole curves' Σ T², Σ C² (``_pearson``'s means are of the raw curves), either
+    evaluation lies within 16·N·u·(1 + q) + 2·(N·u)²·Q of the exact ρ.  Where the analysis
+    does not hold — N·u·q or (N·u)²·Q not small, an S below 1e−140 or E above 1e140, where
+    ``_pearson``'s product could under- or overflow — the bound is ∞."""
+    n, u = len(ref), np.finfo(float).eps / 2
+    energy = max(float(np.dot(ref, ref)), float(np.dot(cmp_, cmp_)))
+    total = np.add.reduce
+    sx, sy, xx, yy, xy = _overlap_sums(ref - total(ref) / n, cmp_ - total(cmp_) / n, most)
+    m = n - np.arange(most + 1)
+    sxx, syy = xx - sx * sx / m, yy - sy * sy / m
+    least = np.minimum(sxx, syy)
+    with np.errstate(divide="ignore", invalid="ignore"):   # flat overlaps: dropped below
+        q = np.maximum(xx / sxx, yy / syy)
+        valid = (least > max(1e-140, 100 * (n * u) ** 2 * energy)) & (n * u * q < 0.01)
+        if not energy < 1e140:
+            valid[:] = False
+        rho = np.where(valid, (xy - sx * sy / m) / np.sqrt(sxx * syy), 0.0)
+        bound = np.where(valid, 32 * n * u * (1 + q) + 4 * (n * u) ** 2 * energy / least, np.inf)
+    order = lambda v: np.concatenate((v[0, :1], v[:, 1:].T.ravel()))
+    return order(rho), order(bound)
+
+
 def _best_shift(ref, cmp_):
     """(n_ε, reference, comparison): the shift of greatest correlation and the curves
-    truncated to their overlap at it."""
-    best, rho = 0, _pearson(ref, cmp_)
+    truncated to their overlap at it.
+
+    Every shift is screened by ``_screened_correlations``; ``_pearson`` then evaluates, in
+    the search's order, only the shifts whose ρ may be within rounding of the greatest.
+    Those hold every shift of greatest ``_pearson`` ρ, so the first of them — the one a
+    search evaluating each shift in turn returns — is found, with the same ρ."""
+    most = int(np.floor(EPS_P * len(ref)))
+    rho, bound = _screened_correlations(ref, cmp_, most)
+    tried = np.flatnonzero(rho + bound >= np.max(rho - bound))
+    best, rho_best = 0, _pearson(ref, cmp_)
     curves = (ref, cmp_)
-    for k in range(1, int(np.floor(EPS_P * len(ref))) + 1):
-        for r, c in ((ref[:-k], cmp_[k:]), (ref[k:], cmp_[:-k])):   # C later, then C earlier
-            p = _pearson(r, c)
-            if p > rho:
-                best, rho, curves = k, p, (r, c)
+    for t in tried[tried > 0].tolist():
+        k = (t + 1) // 2
+        r, c = (ref[:-k], cmp_[k:]) if t % 2 else (ref[k:], cmp_[:-k])   # C later, C earlier
+        p = _pearson(r, c)
+        if p > rho_best:
+            best, rho_best, curves = k, p, (r, c)
     return best, curves[0], curves[1]
 
 
@@ -125,39 +193,92 @@ def _phase(n_eps: int, n: int) -> float:
     return float(((limit - n_eps) / limit) ** KP)
 
 
-def _warp_path(a, b):
-    """Index pairs of the least-cost warping of a onto b (equal lengths n): cumulative cost
-    D[i, j] = (a_i − b_j)² + min(D[i−1, j], D[i, j−1], D[i−1, j−1]) inside |i − j| ≤ w.
+ROWS = 128                                 # cumulative-cost rows per pass (buffer height)
 
-    Row by row, stored by (i, j − i + w).  Along a row the recurrence is a min-plus
-    prefix, D[j] = S[j] + min_{l ≤ j}(U[l] − S[l−1]) with S the row's running cost and
-    U[l] = min(D[i−1, l], D[i−1, l−1]), so each row is a handful of array operations."""
+
+def _running_costs(a, b, w: int):
+    """S, shape (2w + 2, n): S[k, i] = Σ_{l < k} (a_i − b_{i+l−w})², row i's running cost
+    along the band's columns l from its first, 0 ≤ i + l − w (the columns past b's end
+    add on after the band's, where no cell reads them).  Summed one band column at a time
+    across all rows: 2w + 1 array additions, each in the order a row's sum takes."""
+    n, width = len(a), 2 * w + 1
+    run = np.empty((width + 1, n))
+    run[0] = 0.0
+    cost = run[1:]
+    padded = np.concatenate((np.zeros(w), b, np.zeros(w)))
+    shifted = as_strided(padded, (width, n), padded.strides * 2, writeable=False)
+    np.subtract(a, shifted, out=cost)                      # cost[l, i] = a_i − b_{i+l−w}
+    np.square(cost, out=cost)
+    cost[:w, :w][np.tri(w, dtype=bool)[::-1]] = 0.0        # i + l < w: j < 0, no cell
+    add = np.add
+    for before, through in zip(run[:-1], cost):
+        add(before, through, through)
+    return run
+
+
+def _warp_steps(a, b):
+    """(left, diagonal, w): for each cell (i, j) of the band |i − j| ≤ w, stored by
+    (i, j − i + w + 1) in rows of 2w + 3 (a column either side holds nothing), the step
+    back of the least-cost warping of a onto b (equal lengths n) through it: to (i, j−1)
+    where ``left``, to (i−1, j−1) where ``diagonal``, else to (i−1, j).
+
+    The cumulative cost D[i, j] = (a_i − b_j)² + min(D[i−1, j], D[i, j−1], D[i−1, j−1])
+    is computed row by row.  Along a row the recurrence is a min-plus prefix, D[j] = S[j] +
+    min_{l ≤ j}(U[l] − S[l−1]) with S the row's running cost (``_running_costs``) and
+    U[l] = min(D[i−1, l], D[i−1, l−1]), so each row is four array operations, on views
+    made once of buffers that hold ROWS rows (and the row above them) at a time.  The step
+    back is the first of equal costs in the order (i−1, j), (i, j−1), (i−1, j−1), found
+    for a buffer's rows at once on its flat layout (each neighbour a fixed offset)."""
     n = len(a)
     w = max(int(np.ceil(DTW_BAND * n)) - 1, 0)
-    D = np.full((n + 1, 2 * w + 2), np.inf)          # row n and column 2w+1: inf padding
-    for i in range(n):
-        lo, hi = max(0, w - i), min(2 * w, n - 1 - i + w) + 1    # band columns with 0 ≤ j < n
-        j = np.arange(lo, hi) + i - w
-        cost = (a[i] - b[j]) ** 2
-        if i == 0:
-            up = np.full(hi - lo, np.inf)
-            up[0] = 0.0                                  # the path starts at (0, 0)
+    width, stride = 2 * w + 1, 2 * w + 3
+    running = _running_costs(a, b, w)
+    rows = np.full((ROWS + 1, stride), np.inf)         # D, with ∞ above and either side
+    run = np.empty((ROWS, width + 1))                  # S, after a leading 0
+    views = list(zip(rows[:-1, 2:], rows[:-1, 1:-1], run[:, :-1], run[:, 1:], rows[1:, 1:-1]))
+    up, prefix = np.empty(width), np.empty(width)
+    flat, least_up = rows.reshape(-1), np.empty(ROWS * stride)
+    left, diagonal = np.empty(n * stride, dtype=bool), np.empty(n * stride, dtype=bool)
+    least, subtract, least_so_far, add = np.minimum, np.subtract, np.minimum.accumulate, np.add
+    for i0 in range(0, n, ROWS):
+        r = min(ROWS, n - i0)
+        run[:r] = running[:, i0:i0 + r].T
+        if i0 == 0:
+            rows[1, w + 1:-1] = run[0, w + 1:]              # row 0: from (0, 0) on
+        for above_right, above, before, through, row in views[i0 == 0:r]:
+            least(above_right, above, out=up)               # local names, positional out:
+            subtract(up, before, up)                        # the calls' overhead is the
+            least_so_far(up, out=prefix)                    # cost of a row
+            add(through, prefix, row)
+        cells, done = r * stride, slice(i0 * stride, (i0 + r) * stride)
+        up_, beside, diag = flat[1:cells + 1], flat[stride - 1:stride - 1 + cells], flat[:cells]
+        np.less(beside, up_, out=left[done])
+        least(up_, beside, out=least_up[:cells])
+        np.less(diag, least_up[:cells], out=diagonal[done])
+        rows[0] = rows[r]
+    return left, diagonal, w
+
+
+def _warp_path(a, b):
+    """Index pairs of the least-cost warping of a onto b, traced back from (n−1, n−1) to
+    (0, 0) by ``_warp_steps``, one cell at a time (memoryviews: Python bools)."""
+    n = len(a)
+    left, diagonal, w = _warp_steps(a, b)
+    stride = 2 * w + 3
+    to_left, to_diagonal = memoryview(left), memoryview(diagonal)
+    cell, start = (n - 1) * stride + w + 1, w + 1           # (n−1, n−1) and (0, 0)
+    path = [cell]
+    while cell != start:
+        if to_diagonal[cell]:
+            cell -= stride
+        elif to_left[cell]:
+            cell -= 1
         else:
-            up = np.minimum(D[i - 1, lo + 1:hi + 1], D[i - 1, lo:hi])
-        run = np.cumsum(cost)
-        before = np.concatenate(([0.0], run[:-1]))
-        D[i, lo:hi] = run + np.minimum.accumulate(up - before)
-    i = j = n - 1
-    path = [(i, j)]
-    while i or j:
-        k = j - i + w
-        steps = ((i - 1, j, D[i - 1, k + 1] if i else np.inf),
-                 (i, j - 1, D[i, k - 1] if j and k else np.inf),
-                 (i - 1, j - 1, D[i - 1, k] if i and j else np.inf))
-        i, j, _ = min(steps, key=lambda s: s[2])           # first of equal costs, as listed
-        path.append((i, j))
-    ia, ib = np.array(path[::-1]).T
-    return ia, ib
+            cell -= stride - 1
+        path.append(cell)
+    cells = np.array(path[::-1])
+    i = cells // stride
+    return i, i + cells % stride - 1 - w
 
 
 def _error_score(err: float, allowed: float, k: float) -> float:
@@ -186,9 +307,10 @@ def _smoothed_slope(y, dt: float):
     out = np.empty_like(d)
     h = SMOOTH // 2
     out[h:-h] = np.convolve(d, np.full(SMOOTH, 1.0 / SMOOTH), mode="valid")
-    for e in range(h):                               # 1, 3, 5, 7 points at either end
-        out[e] = d[:2 * e + 1].mean()
-        out[-1 - e] = d[len(d) - 2 * e - 1:].mean()
+    total = np.add.reduce                            # sum / count: .mean()'s arithmetic
+    for e in range(h):                               # without its Python wrapper, for
+        out[e] = total(d[:2 * e + 1]) / (2 * e + 1)  # 1, 3, 5, 7 points at either end
+        out[-1 - e] = total(d[len(d) - 2 * e - 1:]) / (2 * e + 1)
     return out
 
 
