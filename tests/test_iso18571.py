@@ -169,6 +169,8 @@ def test_grades():
     ((T ** 2, _sine(T), _sine(T)), "uniformly"),
     ((T, np.zeros(len(T)), _sine(T)), "zero everywhere"),
     ((T, np.full(len(T), np.nan), _sine(T)), "finite"),
+    ((T, 1e155 * _sine(T), _sine(T)), "within"),
+    ((T, _sine(T), -1e200 * _sine(T)), "within"),
 ])
 def test_bad_input_is_one_clear_error(args, msg):
     with pytest.raises(ValueError, match=msg):
