@@ -448,7 +448,8 @@ def rate_text(timing: dict) -> str:
 
 
 def _throughput(timing: dict) -> str:
-    """The measured rates (timing.json holds them: the one file that differs between identical runs)."""
+    """The measured rates (timing.json holds them; with this line and state.json's CPU times,
+    all that differs between identical runs)."""
     how = ("stepped together on mujoco.batch" if timing["engines"] == ["batch"] else
            f"each alone in {timing['workers']} processes ({timing['why_not_batched'] or 'engines: ' + ', '.join(timing['engines'])})")
     return (f"Throughput (this session, timing.json): {_rate(timing['evaluations_per_s'])} evaluations per second "
