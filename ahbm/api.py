@@ -1007,7 +1007,7 @@ def validate(cases: Sequence[str] = (), *, series: Sequence[PathLike] = (), out:
     when none and no ``series``) and those of each T1-driven test ``series`` file."""
     from ahbm.analyses import validation
     from ahbm.analyses.validation import report as rep, series as ser
-    from ahbm.sim.claim import Claim
+    from ahbm.sim.claim import Claim, check_out_dir
     from ahbm.sim.rundir import written_whole
     chosen = validation.select(list(cases)) if cases or not series else []
     for f in series:
@@ -1018,6 +1018,7 @@ def validate(cases: Sequence[str] = (), *, series: Sequence[PathLike] = (), out:
         raise ser.SeriesError(f"validation case {twice[0]!r} named twice (a CASE and a --series, or two series)")
     named = names if (cases or series) else None
     where = rep.output_dir(named, out, force)
+    check_out_dir(where, force)                         # not the working directory, nor what holds it
     claim = Claim(where).acquire()                      # one validate per directory at a time
     try:
         rep.output_dir(named, out, force)               # again, with DIR ours: another may have just made it

@@ -146,3 +146,16 @@ def test_a_report_stopped_while_it_is_written_leaves_the_earlier_one_as_it_was(t
         api.validate(["head-segment"], out=out, force=True)
     assert sorted((p.relative_to(out), p.read_bytes()) for p in out.rglob("*") if p.is_file()) == before
     assert [p.name for p in tmp_path.iterdir()] == ["r"]
+
+
+def test_force_never_replaces_the_working_directory(tmp_path, capsys, monkeypatch):
+    """--out . --force (or the directory that holds the working one): refused before any case
+    runs, one line, exit 2; the user's files stay."""
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "notes.txt").write_text("mine")
+    monkeypatch.chdir(sub)
+    for out in (".", str(sub), str(tmp_path)):
+        rc, _, err = _validate(capsys, "head-segment", "--out", out, "--force")
+        assert rc == 2 and err.count("\n") == 1 and "working directory" in err, (out, err)
+    assert (sub / "notes.txt").read_text() == "mine" and sorted(p.name for p in tmp_path.iterdir()) == ["sub"]

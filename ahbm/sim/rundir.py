@@ -144,10 +144,16 @@ def written_whole(out: Path, force: bool = False):
     ``out`` (an existing one only with ``force``) when the block ends, and is removed on any
     exception — a signal's ``Stop`` included — so a stopped command leaves no half-written
     result and the earlier one as it was."""
-    rd = RunDir(Path(out), force=force)
+    from ahbm import interrupts
+    from ahbm.sim.claim import check_out_dir
+    out = Path(out)
+    check_out_dir(out, force)       # never the working directory, nor what holds it, nor a link
+    rd = RunDir(out, force=force)
     try:
         yield rd.tmp
     except BaseException:
         rd.abandon()
         raise
-    rd.commit()
+    with interrupts.deferred():     # the two renames of the commit are not cut between
+        rd.commit()
+    interrupts.check()              # a signal meanwhile stops the command now, the result whole

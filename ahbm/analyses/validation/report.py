@@ -274,7 +274,7 @@ def output_dir(names: list[str] | None, out: Path | None, force: bool = False) -
         raise OutputRefused(f"{target}: a symbolic link; the report is written only into a real directory")
     # No directory is replaced without --force, the full report's included.
     if target.exists() and not force:
-        raise OutputRefused(f"{target} exists: pass --force to replace the report in it, "
+        raise OutputRefused(f"{target} exists: pass --force to replace it (the whole directory), "
                             f"or --out another directory")
     if names and _holds_full_report(target):
         raise OutputRefused(f"{target} holds the full validation report: a report of "
