@@ -210,3 +210,20 @@ def test_one_job_left_to_run_alone_stays_in_this_process():
     import os
     outs = run_many([Job(sc, None, whose, ("only",))], workers=2)
     assert outs[0].engine == "local" and outs[0].extra["pid"] == os.getpid()
+
+
+def test_a_run_stopped_by_a_signal_is_the_signal_not_the_callers_verdict_on_it():
+    """With workers = 1 a comparison's analysis runs step in this process; one stopped by
+    SIGTERM returns 'terminated', and the fan-out stops with the signal (143) before the
+    caller's on_result (which raises on any run not ok) sees it."""
+    calls: list = []
+    sc = scenarios.get("armanda")
+
+    def not_ok(i, o):
+        raise RuntimeError(f"run {o.status}")
+    try:
+        with pytest.raises(interrupts.Stop) as e:
+            run_many([Job(sc, None, stopping_task, (calls,)) for _ in range(2)], workers=1, on_result=not_ok)
+    finally:
+        interrupts.clear()
+    assert e.value.exit_code == 143 and calls == [1]

@@ -162,14 +162,15 @@ class FanOut:
     def pool(self, wanted: int | None = None):
         """The process pool, or None where jobs stay in this process: none with a cluster or
         ``workers = 1``, nor (while none has started) for fewer than two ``wanted`` jobs.
-        It starts with ``min(workers, wanted)`` processes and is kept to the block's end."""
+        Kept to the block's end; of its ``workers`` processes each starts when a job first
+        finds no idle one (``spawn`` pools start them on demand), so a small first group
+        starts few and a later, larger one has them all."""
         if self.client is not None or self.workers == 1:
             return None
         if self._pool is None:
             if wanted is not None and wanted < 2:
                 return None
-            n = self.workers if wanted is None else min(self.workers, wanted)
-            self._pool = self._stack.enter_context(interrupts.pool(n))
+            self._pool = self._stack.enter_context(interrupts.pool(self.workers))
         return self._pool
 
     def call(self, fn: Callable, *args):
@@ -192,28 +193,39 @@ class FanOut:
 
     def run(self, jobs: list[Job], progress=None,
             on_result: Callable[[int, Outcome], None] | None = None) -> list[Outcome]:
-        """Every job's outcome, in the jobs' order."""
-        return self.submit(jobs, progress, on_result).result()
+        """Every job's outcome, in the jobs' order: the batched jobs first, then the rest."""
+        return Pending(self, jobs, progress, on_result, start=False).result()
 
 
 class Pending:
-    """Jobs handed to a [`FanOut`][ahbm.sim.many.FanOut]: those that leave this process are
-    already running; ``result()`` steps the batched ones here, runs any others that stay
-    here, and returns every outcome in the jobs' order (``on_result`` as each arrives)."""
+    """Jobs handed to a [`FanOut`][ahbm.sim.many.FanOut]: with ``start`` those that leave
+    this process are running from the start (``submit``); ``result()`` steps the batched
+    ones here, starts the others if they have not started (``run``: the batch first, on all
+    its threads, as a lone fan-out has always done), runs any that stay here, and returns
+    every outcome in the jobs' order (``on_result`` as each arrives)."""
 
-    def __init__(self, fan: FanOut, jobs: list[Job], progress, on_result):
+    def __init__(self, fan: FanOut, jobs: list[Job], progress, on_result, start: bool = True):
         self.fan, self.jobs, self.progress, self.on_result = fan, jobs, progress, on_result
         self.out: list[Outcome | None] = [None] * len(jobs)
         if fan.client is not None:
-            self.batched, rest = {}, list(range(len(jobs)))
+            self.batched, self.rest = {}, list(range(len(jobs)))
         else:
-            self.batched, rest = _by_batch(jobs)
-        away = fan.client is not None or fan.pool(len(rest)) is not None
-        self.futures = {fan.call(jobs[i].task, *jobs[i].args): i for i in rest} if away else {}
-        self.local = [] if away else rest
+            self.batched, self.rest = _by_batch(jobs)
+        self.futures: dict = {}
+        self.local: list[int] = []
+        if start:
+            self._start(self.rest)
+
+    def _start(self, idx: list[int]) -> None:
+        """The jobs ``idx`` to the pool or the cluster, or to run here where neither is had."""
+        if self.fan.client is not None or self.fan.pool(len(idx) + len(self.futures)) is not None:
+            self.futures.update({self.fan.call(self.jobs[i].task, *self.jobs[i].args): i for i in idx})
+        else:
+            self.local = sorted(self.local + idx)
 
     def done(self, i: int, o: Outcome, tick: bool = True) -> None:
         self.out[i] = o
+        interrupts.check()           # a run stopped by a signal: the signal, not the caller's verdict on it
         if self.on_result is not None:
             self.on_result(i, o)
         if tick and self.progress is not None:
@@ -221,17 +233,14 @@ class Pending:
 
     def result(self) -> list[Outcome]:
         later = _batched(self.jobs, self.batched, self.fan.nthread, self.done, self.progress)
-        if later and self.fan.pool(len(later)) is not None:      # a batch that could not be built
-            self.futures.update({self.fan.call(self.jobs[i].task, *self.jobs[i].args): i for i in later})
-        else:
-            self.local = sorted(self.local + later)
+        unstarted = [] if self.futures or self.local else list(self.rest)
+        self._start(sorted(unstarted + later))      # later: a batch that could not be built
         _alone(self.jobs, self.local, self.done)
         engine = "dask" if self.fan.client is not None else "pool"
         for fut in _completed(self.futures, self.fan.client):
             o = fut.result()
             o.engine = engine
             self.done(self.futures[fut], o)
-            interrupts.check()
         return self.out
 
 
