@@ -245,6 +245,9 @@ def test_rows_packed_together_are_the_rows_packed_one_by_one():
         pack_rows("LTS", T=[0.0], NOT_A_FIELD=[1.0])
     with pytest.raises(ValueError, match="different lengths"):
         pack_rows("LTS", T=[0.0, 1.0], AX=[1.0])
+    wide = next((g, f[0]) for g, (_, fields, _) in GROUPS.items() for f in fields if not isinstance(f, str))
+    with pytest.raises(ValueError, match="not one slot"):
+        pack_rows(wide[0], **{wide[1]: [[1.0, 2.0]]})
 
 
 def test_codes_are_the_headers():

@@ -145,6 +145,9 @@ def pack_rows(group: str, **columns) -> list:
     unknown = set(columns) - set(offs)
     if unknown:
         raise KeyError(f"{group} has no field {', '.join(sorted(unknown))}")
+    wide = [f[0] for f in fields if not isinstance(f, str) and f[0] in columns]
+    if wide:
+        raise ValueError(f"{group}_{wide[0]} is not one slot: pack its rows one by one")
     lengths = {len(c) for c in columns.values()}
     if len(lengths) > 1:
         raise ValueError(f"{group}: columns of different lengths {sorted(lengths)}")
