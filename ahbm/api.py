@@ -973,7 +973,7 @@ def sensitivity(scenario: str, out: PathLike | None = None, *, force: bool = Fal
     sens.load_parameters(scenario)
     with claimed_dir(out, force):
         table = sens.analyse(scenario, workers=workers, base_sets=sets, progress=progress or (lambda m: None))
-        with written_whole(out, force) as tmp:                # stopped while writing: nothing half-written
+        with written_whole(out, force, notice=progress) as tmp:   # stopped while writing: nothing half-written
             paths = {k: out / p.name for k, p in sens.write(table, tmp).items()}
     return {"table": table, "paths": paths, "out": out}
 
@@ -1024,7 +1024,7 @@ def validate(cases: Sequence[str] = (), *, series: Sequence[PathLike] = (), out:
         rep.output_dir(named, out, force)               # again, with DIR ours: another may have just made it
         results = validation.run_cases(chosen, progress=progress or (lambda m: None))
         scope = rep.scope_of(named)
-        with written_whole(where, force) as tmp:             # stopped while writing: nothing half-written
+        with written_whole(where, force, notice=progress) as tmp:   # stopped while writing: nothing half-written
             rep.write(results, chosen, tmp, scope)
     finally:
         claim.release()

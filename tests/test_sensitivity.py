@@ -183,3 +183,17 @@ def test_a_result_stopped_while_it_is_written_leaves_no_half_and_the_earlier_one
     with pytest.raises(interrupts.Stop):
         api.sensitivity("armanda", tmp_path / "new")
     assert not (tmp_path / "new").exists()
+
+
+def test_a_killed_writers_partial_copy_is_removed_and_said(short_table, tmp_path, monkeypatch):
+    """A partial directory left by a process that is gone (kill -9 while it wrote): the next
+    command on DIR, holding its claim, removes it and says so."""
+    from ahbm import api
+    monkeypatch.setattr(sensitivity, "analyse", lambda *a, **k: short_table)
+    dead = tmp_path / ".s.partial-999999999"
+    dead.mkdir()
+    (dead / "sensitivity.json").write_text("{")
+    said = []
+    api.sensitivity("armanda", tmp_path / "s", progress=said.append)
+    assert not dead.exists() and (tmp_path / "s" / "tornado.png").is_file()
+    assert any(".s.partial-999999999" in m and "pid 999999999 is gone" in m for m in said)

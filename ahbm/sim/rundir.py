@@ -138,16 +138,19 @@ class RunDir:
 
 
 @contextlib.contextmanager
-def written_whole(out: Path, force: bool = False):
+def written_whole(out: Path, force: bool = False, notice=None):
     """A result directory written whole or not at all (a report, a sensitivity table): the
     block writes into the hidden partial directory it is given, which takes the place of
     ``out`` (an existing one only with ``force``) when the block ends, and is removed on any
     exception — a signal's ``Stop`` included — so a stopped command leaves no half-written
-    result and the earlier one as it was."""
+    result and the earlier one as it was.  The caller holds DIR's claim: the partial and old
+    copies a killed process left beside it are removed first (``notice`` says so), as a
+    run's are."""
     from ahbm import interrupts
     from ahbm.sim.claim import check_out_dir
     out = Path(out)
     check_out_dir(out, force)       # never the working directory, nor what holds it, nor a link
+    remove_dead_leftovers(out, notice=notice)
     rd = RunDir(out, force=force)
     try:
         yield rd.tmp
