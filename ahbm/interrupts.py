@@ -145,7 +145,7 @@ def pool(workers: int):
     ex = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"), initializer=worker_init)
     try:
         yield ex
+        ex.shutdown(wait=True)      # the work still queued is waited for: a signal then stops it too
     except BaseException:
         stop_pool(ex)
         raise
-    ex.shutdown(wait=True)
