@@ -1031,9 +1031,10 @@ def validate(cases: Sequence[str] = (), *, series: Sequence[PathLike] = (), out:
     return ValidationResult(where, chosen, results, scope)
 
 
-def calibrate(spec: PathLike, out: PathLike = "runs/calibrate") -> tuple[Any, dict]:
+def calibrate(spec: PathLike, out: PathLike = "runs/calibrate", *, workers: int | None = None) -> tuple[Any, dict]:
     """CMA-ES over the parameters of calibration specification ``spec`` (``ahbm calibrate``);
-    returns (the parsed specification, the result table)."""
+    returns (the parsed specification, the result table).  ``workers``: processes evaluating
+    the candidates (default: all cores; the results do not depend on it)."""
     from ahbm.sim.claim import Claim
     from ahbm.tools import calibrate as cal
     parsed, out = cal.load_spec(spec), Path(out)
@@ -1042,7 +1043,7 @@ def calibrate(spec: PathLike, out: PathLike = "runs/calibrate") -> tuple[Any, di
         if out.is_dir() and not out.is_symlink() and any(out.iterdir()) and not (out / "state.json").exists():
             raise OutputError(f"{out} exists and holds no calibration (no state.json); "
                               "choose another --out or empty it")
-        return parsed, cal.calibrate(parsed, out)
+        return parsed, cal.calibrate(parsed, out, workers=workers)
     finally:
         claim.release()
 

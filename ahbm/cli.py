@@ -272,6 +272,8 @@ def _calibrate_args(p) -> None:
                         "(ahbm list calibrations names them; default: none)")
     p.add_argument("--out", metavar="DIR", default="runs/calibrate", help="output directory (a killed run "
                    "started again with the same SPEC continues from its state.json)")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help="processes evaluating candidates (default: all cores; the results do not depend on it)")
 
 
 def _config_args(p) -> None:
@@ -486,7 +488,7 @@ def cmd_validate(args) -> int:
 def cmd_calibrate(args) -> int:
     if _example_or_spec(args, api.calibration_example, "calibration", "calibrations"):
         return 0
-    spec, res = api.calibrate(args.spec, Path(args.out))
+    spec, res = api.calibrate(args.spec, Path(args.out), workers=args.workers)
     r = res["ratings"]
     print(f"calibration: {spec.calibration.name} R {r['before_calibration']['mean_R']:.3f} → "
           f"{r['after_calibration']['mean_R']:.3f}; held out {spec.held_out.name} R "

@@ -27,7 +27,7 @@ FAILURES = {
     "export": [(["none"], "no such run directory")],
     "config": [(["nosuch"], "invalid choice"), (["armanda", "--set", "simulation.duration=0"], "simulation.duration")],
     "list": [(["nosuch"], "invalid choice")],
-    "calibrate": [(["nope.toml"], "nope.toml"), ([], "required")],
+    "calibrate": [(["nope.toml"], "nope.toml"), ([], "required"), (["nope.toml", "--workers", "0"], "--workers")],
 }
 CASES = [(cmd, args, needle) for cmd, rows in FAILURES.items() for args, needle in rows]
 # an unknown option after each command's positional arguments (refused before they are used)

@@ -17,7 +17,7 @@ asks for exactly the stored candidates — checked) and goes on from the first c
 evaluated.  The candidates of one generation are one group of the fan-out
 (:class:`ahbm.sim.many.FanOut`, one for the whole search, so its worker processes start once): stepped together on ``mujoco.batch`` where
 :func:`why_not_batched` says the batch covers them, else each evaluated alone in a
-pool of `WORKERS` processes — which is where they run while the bench's tests are not batch
+pool of worker processes (``--workers``, default all cores) — which is where they run while the bench's tests are not batch
 variants (the tests' settle-then-sample protocol is not yet a batch variant's); alone, each
 candidate's settle and tests step on the compiled loop, which covers the T1 drive's load
 (:func:`ahbm.sim.experiments.t1_driven_series`).  The before/after checks are a group of two each.
@@ -41,7 +41,7 @@ from ahbm.util import atomic_write
 __all__ = ["SpecError", "Parameter", "Spec", "load_spec", "calibrate"]
 
 STATE_FORMAT = "ahbm-calibration-state-1"
-WORKERS = 2            # processes evaluating candidates alone (the machine's two cores)
+WORKERS = None         # processes evaluating candidates alone by default: None, all cores
 
 
 class SpecError(ValueError):
@@ -326,8 +326,11 @@ def _raw_steps_per_s(spec: Spec) -> float:
     return 5000 / max(time.thread_time() - t0, 1e-9)
 
 
-def calibrate(spec: Spec, out: Path, progress_cls=None) -> dict:
-    """Run (or resume) the search in ``out`` and write its results; returns the summary."""
+def calibrate(spec: Spec, out: Path, progress_cls=None, workers: int | None = None) -> dict:
+    """Run (or resume) the search in ``out`` and write its results; returns the summary.
+    ``workers``: processes evaluating candidates (default `WORKERS`; the results do not
+    depend on it, only the time)."""
+    import os
     from ahbm.progress import Progress
     out = Path(out)
     if out.is_symlink():
@@ -339,7 +342,8 @@ def calibrate(spec: Spec, out: Path, progress_cls=None) -> dict:
     wall = time.perf_counter()
     groups: list = []          # each group of the fan-out this session: its wall time, engines, count
     # one fan-out for the whole search: its worker processes start once, not once a generation
-    with FanOut(WORKERS) as fan, (progress_cls or Progress)(total, "calibrate", unit="eval", initial=done0) as prog:
+    workers = int(workers or WORKERS or os.cpu_count() or 1)
+    with FanOut(workers) as fan, (progress_cls or Progress)(total, "calibrate", unit="eval", initial=done0) as prog:
         nominal = _sets(spec, _x0(spec))
         _checks(fan, spec, out, st, {"before_calibration": ("calibration", nominal),
                                      "before_held_out": ("held_out", nominal)}, prog, groups)
@@ -348,7 +352,7 @@ def calibrate(spec: Spec, out: Path, progress_cls=None) -> dict:
         _checks(fan, spec, out, st, {"after_calibration": ("calibration", best["sets"]),
                                      "after_held_out": ("held_out", best["sets"])}, prog, groups)
     summary = _summary(spec, st, best)
-    timing = _timing(spec, st, time.perf_counter() - wall, groups)
+    timing = _timing(spec, st, time.perf_counter() - wall, groups, workers)
     _write(spec, out, summary, st, timing)
     return {**summary, "timing": timing}
 
@@ -383,10 +387,10 @@ def _summary(spec: Spec, st: dict, best: dict) -> dict:
             "evaluations": len(ev), "convergence": conv}
 
 
-def _timing(spec: Spec, st: dict, wall: float, groups: list) -> dict:
+def _timing(spec: Spec, st: dict, wall: float, groups: list, workers: int) -> dict:
     """Evaluations per second through the fan-out (wall, this session) and per CPU second,
     against the raw physics: mj_step alone on the same bench model, turned into the
-    evaluations per second its steps would allow on the same `WORKERS` processes."""
+    evaluations per second its steps would allow on the same ``workers`` processes."""
     ev = [e for e in list(st["evaluations"]) + list(st["checks"].values()) if e.get("cpu_s")]
     cpu = sum(e["cpu_s"] for e in ev)
     steps = sum(e["steps"] for e in ev)
@@ -394,14 +398,14 @@ def _timing(spec: Spec, st: dict, wall: float, groups: list) -> dict:
     n_now, wall_now = sum(g["n"] for g in groups), sum(g["wall_s"] for g in groups)
     per_eval = steps / len(ev) if ev else None
     return {"wall_s_this_session": wall, "evaluated_this_session": n_now,
-            "workers": WORKERS, "engines": sorted({e for g in groups for e in g["engines"]}),
+            "workers": workers, "engines": sorted({e for g in groups for e in g["engines"]}),
             "why_not_batched": next((g["why_not_batched"] for g in groups if g["why_not_batched"]), None),
             "evaluations_per_s": n_now / wall_now if wall_now else None,
             "cpu_s_all_evaluations": cpu, "evaluations_per_cpu_s": len(ev) / cpu if cpu else None,
             "steps_per_evaluation": per_eval,
             "loop_steps_per_cpu_s": steps / sum(e["cpu_sim_s"] for e in ev) if cpu else None,
             "raw_mj_step_per_cpu_s": raw,
-            "raw_physics_evaluations_per_s": raw * WORKERS / per_eval if per_eval else None}
+            "raw_physics_evaluations_per_s": raw * workers / per_eval if per_eval else None}
 
 
 def _plot(summary: dict, path: Path) -> None:
