@@ -213,6 +213,7 @@ class Pending:
             self.batched, self.rest = _by_batch(jobs)
         self.futures: dict = {}
         self.local: list[int] = []
+        self.waiting = [] if start else self.rest        # to start in result(), after the batch
         if start:
             self._start(self.rest)
 
@@ -233,8 +234,7 @@ class Pending:
 
     def result(self) -> list[Outcome]:
         later = _batched(self.jobs, self.batched, self.fan.nthread, self.done, self.progress)
-        unstarted = [] if self.futures or self.local else list(self.rest)
-        self._start(sorted(unstarted + later))      # later: a batch that could not be built
+        self._start(sorted(self.waiting + later))   # later: a batch that could not be built
         _alone(self.jobs, self.local, self.done)
         engine = "dask" if self.fan.client is not None else "pool"
         for fut in _completed(self.futures, self.fan.client):
