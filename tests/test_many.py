@@ -122,9 +122,8 @@ def test_calibrate_evaluates_each_generation_as_one_group_of_the_fan_out(tmp_pat
         return {"mean_R": r, "per_target": {"head-rotation": r}, "steps": 7, "cpu_sim_s": 1e-3, "cpu_s": 1e-3}
     monkeypatch.setattr(many.FanOut, "run", spy)
     monkeypatch.setattr(C, "evaluate", rating)
-    monkeypatch.setattr(C, "WORKERS", 1)            # in this process: the patched objective is seen
     spec = C.load_spec(_spec(tmp_path, _write_series(tmp_path), generations=3))
-    res = C.calibrate(spec, tmp_path / "out")
+    res = C.calibrate(spec, tmp_path / "out", workers=1)     # in this process: the patched objective is seen
     assert [len(g) for g in groups] == [2, 2, 2, 2, 2]            # checks, 3 generations of popsize 2, checks
     assert len(fans) == 1                                         # one fan-out for the whole search
     why = groups[1][0]

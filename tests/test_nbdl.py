@@ -200,13 +200,13 @@ source = "test range"
     return p
 
 
-def test_calibrate_is_reproducible_and_resumes_after_a_kill(tmp_path, monkeypatch):
+def test_calibrate_is_reproducible_and_resumes_after_a_kill(tmp_path):
     from ahbm.tools import calibrate as C
-    # the candidates evaluated in this process: a pool of two per group of the fan-out (ten
-    # groups) cost 40 s of CPU starting workers that import the package and compile the loop
-    monkeypatch.setattr(C, "WORKERS", 1)
+    # the candidates evaluated in this process (workers=1): a pool of two per group of the
+    # fan-out (ten groups) cost 40 s of CPU starting workers that import the package and
+    # compile the loop
     spec = C.load_spec(_spec(tmp_path, _write_series(tmp_path)))
-    a = C.calibrate(spec, tmp_path / "a")
+    a = C.calibrate(spec, tmp_path / "a", workers=1)
     assert a["evaluations"] == 4 and len(a["convergence"]) == 2 and a["reproduced"]
     r = a["ratings"]
     assert r["after_calibration"]["mean_R"] >= r["before_calibration"]["mean_R"] - 1e-12 or \
@@ -220,9 +220,9 @@ def test_calibrate_is_reproducible_and_resumes_after_a_kill(tmp_path, monkeypatc
         st["checks"].pop(k)
     (tmp_path / "a" / "state.json").write_text(json.dumps(st))
     (tmp_path / "a" / "calibration.json").unlink()
-    C.calibrate(spec, tmp_path / "a")
+    C.calibrate(spec, tmp_path / "a", workers=1)
     assert (tmp_path / "a" / "calibration.json").read_bytes() == first
-    C.calibrate(spec, tmp_path / "b")                     # a fresh run, same bytes
+    C.calibrate(spec, tmp_path / "b", workers=1)                     # a fresh run, same bytes
     assert (tmp_path / "b" / "calibration.json").read_bytes() == first
     preset = (tmp_path / "a" / "calibrated-nbdl.toml").read_text()
     assert "[calibrated-nbdl.uctrl1" in preset and "Kp" in preset

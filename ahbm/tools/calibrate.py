@@ -15,9 +15,10 @@ file ``state.json`` is the history of every candidate and its objective (data, n
 pickle), and a killed run started again replays that history through a fresh CMA-ES (which
 asks for exactly the stored candidates — checked) and goes on from the first candidate not
 evaluated.  The candidates of one generation are one group of the fan-out
-(:class:`ahbm.sim.many.FanOut`, one for the whole search, so its worker processes start once): stepped together on ``mujoco.batch`` where
-:func:`why_not_batched` says the batch covers them, else each evaluated alone in a
-pool of worker processes (``--workers``, default all cores) — which is where they run while the bench's tests are not batch
+(:class:`ahbm.sim.many.FanOut`, one for the whole search, so its worker processes start
+once): stepped together on ``mujoco.batch`` where :func:`why_not_batched` says the batch
+covers them, else each evaluated alone in a pool of worker processes (``--workers``,
+default all cores) — which is where they run while the bench's tests are not batch
 variants (the tests' settle-then-sample protocol is not yet a batch variant's); alone, each
 candidate's settle and tests step on the compiled loop, which covers the T1 drive's load
 (:func:`ahbm.sim.experiments.t1_driven_series`).  The before/after checks are a group of two each.
@@ -41,7 +42,6 @@ from ahbm.util import atomic_write
 __all__ = ["SpecError", "Parameter", "Spec", "load_spec", "calibrate"]
 
 STATE_FORMAT = "ahbm-calibration-state-1"
-WORKERS = None         # processes evaluating candidates alone by default: None, all cores
 
 
 class SpecError(ValueError):
@@ -328,9 +328,8 @@ def _raw_steps_per_s(spec: Spec) -> float:
 
 def calibrate(spec: Spec, out: Path, progress_cls=None, workers: int | None = None) -> dict:
     """Run (or resume) the search in ``out`` and write its results; returns the summary.
-    ``workers``: processes evaluating candidates (default `WORKERS`; the results do not
+    ``workers``: processes evaluating candidates (default: all cores; the results do not
     depend on it, only the time)."""
-    import os
     from ahbm.progress import Progress
     out = Path(out)
     if out.is_symlink():
@@ -342,7 +341,6 @@ def calibrate(spec: Spec, out: Path, progress_cls=None, workers: int | None = No
     wall = time.perf_counter()
     groups: list = []          # each group of the fan-out this session: its wall time, engines, count
     # one fan-out for the whole search: its worker processes start once, not once a generation
-    workers = int(workers or WORKERS or os.cpu_count() or 1)
     with FanOut(workers) as fan, (progress_cls or Progress)(total, "calibrate", unit="eval", initial=done0) as prog:
         nominal = _sets(spec, _x0(spec))
         _checks(fan, spec, out, st, {"before_calibration": ("calibration", nominal),
@@ -352,7 +350,7 @@ def calibrate(spec: Spec, out: Path, progress_cls=None, workers: int | None = No
         _checks(fan, spec, out, st, {"after_calibration": ("calibration", best["sets"]),
                                      "after_held_out": ("held_out", best["sets"])}, prog, groups)
     summary = _summary(spec, st, best)
-    timing = _timing(spec, st, time.perf_counter() - wall, groups, workers)
+    timing = _timing(spec, st, time.perf_counter() - wall, groups, fan.workers)
     _write(spec, out, summary, st, timing)
     return {**summary, "timing": timing}
 
