@@ -137,14 +137,19 @@ ROW = RowDeclaration(
 )
 
 
+def _known(group: str, offs: dict, names) -> None:
+    """A name ``group`` lacks is an error (KeyError naming it)."""
+    unknown = set(names) - set(offs)
+    if unknown:
+        raise KeyError(f"{group} has no field {', '.join(sorted(unknown))}")
+
+
 def pack_rows(group: str, **columns) -> list:
     """Rows of ``group``, one per index of the equal-length ``columns`` (fields of one slot
     each), laid end to end: ``pack`` row by row, in one pass (a T1 drive's 600 samples)."""
     _, fields, _ = GROUPS[group]
     offs, size = _offsets(fields)
-    unknown = set(columns) - set(offs)
-    if unknown:
-        raise KeyError(f"{group} has no field {', '.join(sorted(unknown))}")
+    _known(group, offs, columns)
     wide = [f[0] for f in fields if not isinstance(f, str) and f[0] in columns]
     if wide:
         raise ValueError(f"{group}_{wide[0]} is not one slot: pack its rows one by one")
@@ -197,9 +202,7 @@ def pack(group: str, **values) -> list:
     offs, size = _offsets(fields)
     row = [0] * size
     sizes = {(f if isinstance(f, str) else f[0]): (1 if isinstance(f, str) else f[1]) for f in fields}
-    unknown = set(values) - set(offs)
-    if unknown:
-        raise KeyError(f"{group} has no field {', '.join(sorted(unknown))}")
+    _known(group, offs, values)
     tail = []
     for name, v in values.items():
         n = sizes[name]
