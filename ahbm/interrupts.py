@@ -128,9 +128,19 @@ def worker_init() -> None:
 def stop_pool(pool) -> None:
     """Kill a process pool's workers at once and drop its queued work (a signal, an error:
     nothing a worker would still finish is wanted)."""
-    for p in list((getattr(pool, "_processes", None) or {}).values()):
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    for p in procs:
         with contextlib.suppress(Exception):
             p.kill()
+    for p in procs:
+        with contextlib.suppress(Exception):
+            p.join(5.0)
+    # A worker killed while it wrote its result (an outcome's tables: megabytes) leaves part of
+    # a message in the result pipe, which the pool's manager thread then reads for ever: this
+    # process holds the pipe's other end too.  With every worker dead, closing that end ends
+    # the read (EOF: the pool is broken), so the shutdown below returns.
+    with contextlib.suppress(Exception):
+        pool._result_queue._writer.close()
     with contextlib.suppress(Exception):
         pool.shutdown(wait=True, cancel_futures=True)
 

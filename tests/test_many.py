@@ -226,3 +226,34 @@ def test_a_run_stopped_by_a_signal_is_the_signal_not_the_callers_verdict_on_it()
     finally:
         interrupts.clear()
     assert e.value.exit_code == 143 and calls == [1]
+
+
+def nothing() -> int:
+    """A module-level task: a worker that has started."""
+    return 1
+
+
+def test_stopping_a_pool_returns_though_a_killed_worker_left_half_a_result():
+    """A worker killed while it wrote its result leaves part of a message in the result pipe,
+    which the pool's manager thread then reads for ever (seen: compare stopped by SIGTERM, its
+    shutdown hung).  Here the half message is written by hand: a length header of 100 bytes,
+    then 10 of them; stop_pool still returns."""
+    import concurrent.futures as cf
+    import multiprocessing as mp
+    import os
+    import struct
+    import threading
+    import time
+    ex = cf.ProcessPoolExecutor(1, mp_context=mp.get_context("spawn"))
+    assert ex.submit(nothing).result() == 1
+    writer = ex._result_queue._writer               # the pipe the workers write results into
+    os.write(writer.fileno(), struct.pack("!i", 100) + b"x" * 10)
+    time.sleep(0.2)                                 # the manager thread is now inside that read
+    stopper = threading.Thread(target=interrupts.stop_pool, args=(ex,), daemon=True)
+    stopper.start()
+    stopper.join(20)
+    hung = stopper.is_alive()
+    if hung:                                        # free the thread, so the test ends either way
+        os.write(writer.fileno(), b"x" * 90)
+        stopper.join(20)
+    assert not hung, "stop_pool waited for ever on the half-written result"
